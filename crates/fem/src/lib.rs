@@ -1,0 +1,104 @@
+//! Shell finite elements for thin-walled driveline tubes.
+//!
+//! Conventions: SI units throughout (m, kg, s, N, Pa); six degrees of freedom
+//! per node, ordered `ux uy uz rx ry rz`; node indices are positions in
+//! [`Mesh::nodes`], never the file's node ids (those stay in
+//! [`Mesh::node_ids`] for messages and output).
+//!
+//! Data flow: a mesh file is read into a [`Mesh`] (`mesh` module), a
+//! [`ShellModel`] adds material and thickness, assembly produces sparse K and
+//! M, boundary conditions and RBE2 ties are applied by a transformation
+//! `u = T u_r`, the eigen solver returns modes, and `classify` names them.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// The element types the shell model knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ElementKind {
+    /// 4-node quadrilateral shell (MITC4).
+    Quad4,
+    /// 3-node triangular shell (MITC3).
+    Tri3,
+}
+
+/// One shell element: its kind, node indices (into [`Mesh::nodes`]; only the
+/// first 3 are used for [`ElementKind::Tri3`]) and property id.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Element {
+    pub kind: ElementKind,
+    pub nodes: [usize; 4],
+    /// Property id (PSHELL id or Gmsh physical tag); 0 when the file has none.
+    pub property: u32,
+    /// The element's id in the source file, for messages.
+    pub id: u64,
+}
+
+/// A named set of nodes and elements (a Gmsh physical group, a NASTRAN SET
+/// or SPC1 set).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Group {
+    pub nodes: Vec<usize>,
+    pub elements: Vec<usize>,
+}
+
+/// An RBE2 rigid tie: the slave nodes follow the master node rigidly in all
+/// six components.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rbe2 {
+    pub id: u64,
+    pub master: usize,
+    pub slaves: Vec<usize>,
+}
+
+/// A single-point constraint from the file: `components` holds the fixed
+/// DOFs (0..6) of `nodes`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spc {
+    pub set: u64,
+    pub components: Vec<u8>,
+    pub nodes: Vec<usize>,
+}
+
+/// Material and thickness read from a file (NASTRAN MAT1/PSHELL).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FileProperty {
+    pub thickness: Option<f64>,
+    pub material: Option<Material>,
+}
+
+/// Isotropic linear-elastic material.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// Young's modulus (Pa).
+    pub e: f64,
+    /// Poisson's ratio.
+    pub nu: f64,
+    /// Density (kg/m³).
+    pub rho: f64,
+}
+
+impl Material {
+    /// Shear modulus G = E / (2 (1 + ν)).
+    pub fn shear_modulus(&self) -> f64 {
+        self.e / (2.0 * (1.0 + self.nu))
+    }
+}
+
+/// A shell mesh as read from a file or generated.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    /// Node coordinates (m).
+    pub nodes: Vec<[f64; 3]>,
+    /// The file's id of each node, parallel to `nodes`.
+    pub node_ids: Vec<u64>,
+    pub elements: Vec<Element>,
+    /// Named groups, by name (Gmsh physical names; NASTRAN sets as `set<id>`).
+    pub groups: BTreeMap<String, Group>,
+    pub rbe2: Vec<Rbe2>,
+    pub spc: Vec<Spc>,
+    /// Properties by property id, as given by the file.
+    pub properties: BTreeMap<u32, FileProperty>,
+    /// The file the mesh came from, for messages.
+    pub source: Option<PathBuf>,
+}
