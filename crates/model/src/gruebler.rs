@@ -79,6 +79,22 @@ impl Bookkeeping {
     }
 }
 
+impl Bookkeeping {
+    /// A warning when the count cannot be the mobility: fewer than zero
+    /// degrees of freedom means some constraint equations are redundant.
+    pub fn note(&self) -> Option<String> {
+        match self.dof {
+            Some(d) if d < 0 => Some(format!(
+                "note: the count is {d}, below zero, so at least {} constraint equations are redundant (a planar loop of \
+                 revolutes, for one, repeats 3 out-of-plane equations per loop); the true mobility needs the rank of the \
+                 constraint Jacobian",
+                -d
+            )),
+            _ => None,
+        }
+    }
+}
+
 impl fmt::Display for Bookkeeping {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "parts: {} ({} moving, 1 ground)", self.parts, self.moving_parts)?;
@@ -113,7 +129,13 @@ impl fmt::Display for Bookkeeping {
         }
         writeln!(f, "  total equations           {:>17}", self.constraint_equations)?;
         match self.dof {
-            Some(d) => write!(f, "degrees of freedom: {d}"),
+            Some(d) => {
+                write!(f, "degrees of freedom: {d}")?;
+                if let Some(n) = self.note() {
+                    write!(f, "\n{n}")?;
+                }
+                Ok(())
+            }
             None => write!(
                 f,
                 "degrees of freedom: unknown until every flexible component's mode count is known (run `clonk reduce`)"
