@@ -43,7 +43,11 @@ impl Source {
     pub fn new(path: &Path, text: String) -> Source {
         let mut line_starts = vec![0];
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
-        Source { path: path.to_path_buf(), text, line_starts }
+        Source {
+            path: path.to_path_buf(),
+            text,
+            line_starts,
+        }
     }
 
     /// 1-based line and column of a byte offset.
@@ -56,9 +60,24 @@ impl Source {
     }
 
     /// A diagnostic at `span` (its start) about `item`.
-    pub fn at(&self, span: &Range<usize>, item: impl Into<String>, message: impl Into<String>) -> Diagnostic {
-        let (line, col) = if span.is_empty() && span.start == 0 { (0, 0) } else { self.line_col(span.start) };
-        Diagnostic { file: self.path.clone(), line, col, item: item.into(), message: message.into() }
+    pub fn at(
+        &self,
+        span: &Range<usize>,
+        item: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Diagnostic {
+        let (line, col) = if span.is_empty() && span.start == 0 {
+            (0, 0)
+        } else {
+            self.line_col(span.start)
+        };
+        Diagnostic {
+            file: self.path.clone(),
+            line,
+            col,
+            item: item.into(),
+            message: message.into(),
+        }
     }
 }
 
@@ -66,7 +85,10 @@ impl Source {
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
     #[error("cannot read {}: {source}", file.display())]
-    Io { file: PathBuf, source: std::io::Error },
+    Io {
+        file: PathBuf,
+        source: std::io::Error,
+    },
     /// The file is not valid TOML or does not have the model's shape.
     #[error("{0}")]
     Syntax(Diagnostic),
@@ -93,11 +115,17 @@ impl LoadError {
 }
 
 fn join(ds: &[Diagnostic]) -> String {
-    ds.iter().map(|d| d.to_string()).collect::<Vec<_>>().join("\n")
+    ds.iter()
+        .map(|d| d.to_string())
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// The closest of `candidates` to `name`, if close enough to suggest.
-pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+pub fn did_you_mean<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
     let mut best: Option<(&str, f64)> = None;
     for c in candidates {
         let score = strsim::normalized_damerau_levenshtein(name, c);

@@ -97,37 +97,78 @@ impl Bookkeeping {
 
 impl fmt::Display for Bookkeeping {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "parts: {} ({} moving, 1 ground)", self.parts, self.moving_parts)?;
+        writeln!(
+            f,
+            "parts: {} ({} moving, 1 ground)",
+            self.parts, self.moving_parts
+        )?;
         let rigid = self.moving_parts - self.flexible.len();
-        writeln!(f, "  rigid moving parts        {rigid:>4} × 6 = {:>5}", rigid * 6)?;
-        writeln!(f, "  flexible parts (frame)    {:>4} × 6 = {:>5}", self.flexible.len(), self.flexible.len() * 6)?;
+        writeln!(
+            f,
+            "  rigid moving parts        {rigid:>4} × 6 = {:>5}",
+            rigid * 6
+        )?;
+        writeln!(
+            f,
+            "  flexible parts (frame)    {:>4} × 6 = {:>5}",
+            self.flexible.len(),
+            self.flexible.len() * 6
+        )?;
         let mut total_modes = 0;
         for fl in &self.flexible {
             match fl.modes {
                 Some(n) => {
                     total_modes += n;
-                    writeln!(f, "  modes of {:<24} {n:>10}", format!("{} ({})", fl.part, fl.component))?;
+                    writeln!(
+                        f,
+                        "  modes of {:<24} {n:>10}",
+                        format!("{} ({})", fl.part, fl.component)
+                    )?;
                 }
                 None => writeln!(
                     f,
                     "  modes of {:<24} {:>10}",
                     format!("{} ({})", fl.part, fl.component),
-                    format!("≤ {:.0} Hz, count after reduction", fl.fmax.unwrap_or(f64::NAN))
+                    format!(
+                        "≤ {:.0} Hz, count after reduction",
+                        fl.fmax.unwrap_or(f64::NAN)
+                    )
                 )?,
             }
         }
-        writeln!(f, "  coordinates               {:>17}", 6 * self.moving_parts + total_modes)?;
+        writeln!(
+            f,
+            "  coordinates               {:>17}",
+            6 * self.moving_parts + total_modes
+        )?;
         writeln!(f, "constraints:")?;
         for (k, (n, e)) in &self.joints {
-            writeln!(f, "  {:<14} {n:>4} × {} = {e:>5}", k.as_str(), k.constraint_count())?;
+            writeln!(
+                f,
+                "  {:<14} {n:>4} × {} = {e:>5}",
+                k.as_str(),
+                k.constraint_count()
+            )?;
         }
         if self.couplers > 0 {
-            writeln!(f, "  {:<14} {:>4} × 1 = {:>5}", "coupler", self.couplers, self.couplers)?;
+            writeln!(
+                f,
+                "  {:<14} {:>4} × 1 = {:>5}",
+                "coupler", self.couplers, self.couplers
+            )?;
         }
         if self.motions > 0 {
-            writeln!(f, "  {:<14} {:>4} × 1 = {:>5}", "motion", self.motions, self.motions)?;
+            writeln!(
+                f,
+                "  {:<14} {:>4} × 1 = {:>5}",
+                "motion", self.motions, self.motions
+            )?;
         }
-        writeln!(f, "  total equations           {:>17}", self.constraint_equations)?;
+        writeln!(
+            f,
+            "  total equations           {:>17}",
+            self.constraint_equations
+        )?;
         match self.dof {
             Some(d) => {
                 write!(f, "degrees of freedom: {d}")?;

@@ -267,7 +267,10 @@ impl Law {
                     from + (to - from) * 0.5 * (1.0 - (std::f64::consts::PI * s).cos())
                 }
             }
-            Law::Harmonic { amplitude, frequency } => amplitude * (2.0 * std::f64::consts::PI * frequency * t).sin(),
+            Law::Harmonic {
+                amplitude,
+                frequency,
+            } => amplitude * (2.0 * std::f64::consts::PI * frequency * t).sin(),
         }
     }
 }
@@ -407,7 +410,13 @@ pub struct IntegratorSettings {
 
 impl Default for IntegratorSettings {
     fn default() -> Self {
-        IntegratorSettings { rho_inf: 0.8, step: None, max_step: None, tolerance: 1e-6, mode: StepMode::Adaptive }
+        IntegratorSettings {
+            rho_inf: 0.8,
+            step: None,
+            max_step: None,
+            tolerance: 1e-6,
+            mode: StepMode::Adaptive,
+        }
     }
 }
 

@@ -32,7 +32,14 @@ pub struct Quantity {
 impl Quantity {
     /// A quantity built in code, in SI.
     pub fn si(value: f64) -> Quantity {
-        Quantity { si: value, dim: None, text: value.to_string(), provenance: None, span: 0..0, error: None }
+        Quantity {
+            si: value,
+            dim: None,
+            text: value.to_string(),
+            provenance: None,
+            span: 0..0,
+            error: None,
+        }
     }
 
     /// The SI value if the written dimension matches `expected` (a bare
@@ -121,10 +128,22 @@ enum Raw {
 
 fn scalar_from_text(text: &str) -> Quantity {
     match parse_quantity(text) {
-        Ok((si, d)) => Quantity { si, dim: Some(d), text: text.to_string(), provenance: None, span: 0..0, error: None },
-        Err(e) => {
-            Quantity { si: f64::NAN, dim: None, text: text.to_string(), provenance: None, span: 0..0, error: Some(e) }
-        }
+        Ok((si, d)) => Quantity {
+            si,
+            dim: Some(d),
+            text: text.to_string(),
+            provenance: None,
+            span: 0..0,
+            error: None,
+        },
+        Err(e) => Quantity {
+            si: f64::NAN,
+            dim: None,
+            text: text.to_string(),
+            provenance: None,
+            span: 0..0,
+            error: Some(e),
+        },
     }
 }
 
@@ -146,7 +165,14 @@ fn vector_from_items(items: Vec<Quantity>, text: String) -> Vector {
             _ => {}
         }
     }
-    Vector { si: items.iter().map(|q| q.si).collect(), dim, text, provenance: None, span: 0..0, error }
+    Vector {
+        si: items.iter().map(|q| q.si).collect(),
+        dim,
+        text,
+        provenance: None,
+        span: 0..0,
+        error,
+    }
 }
 
 struct RawVisitor {
@@ -179,12 +205,22 @@ impl<'de> Visitor<'de> for RawVisitor {
     fn visit_str<E: de::Error>(self, v: &str) -> Result<Raw, E> {
         if self.want_vector {
             Ok(Raw::Vector(match parse_vector(v) {
-                Ok((si, d)) => {
-                    Vector { si, dim: Some(d), text: v.to_string(), provenance: None, span: 0..0, error: None }
-                }
-                Err(e) => {
-                    Vector { si: vec![], dim: None, text: v.to_string(), provenance: None, span: 0..0, error: Some(e) }
-                }
+                Ok((si, d)) => Vector {
+                    si,
+                    dim: Some(d),
+                    text: v.to_string(),
+                    provenance: None,
+                    span: 0..0,
+                    error: None,
+                },
+                Err(e) => Vector {
+                    si: vec![],
+                    dim: None,
+                    text: v.to_string(),
+                    provenance: None,
+                    span: 0..0,
+                    error: Some(e),
+                },
             }))
         } else {
             Ok(Raw::Scalar(scalar_from_text(v)))
@@ -200,7 +236,10 @@ impl<'de> Visitor<'de> for RawVisitor {
             texts.push(item.0.text.clone());
             items.push(item.0);
         }
-        Ok(Raw::Vector(vector_from_items(items, format!("[{}]", texts.join(", ")))))
+        Ok(Raw::Vector(vector_from_items(
+            items,
+            format!("[{}]", texts.join(", ")),
+        )))
     }
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Raw, A::Error> {
         let mut value: Option<Raw> = None;

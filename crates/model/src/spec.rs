@@ -176,7 +176,10 @@ impl JointKind {
     }
     /// Whether the joint has exactly one coordinate a coupler can tie.
     pub fn single_coordinate(self) -> bool {
-        matches!(self, JointKind::Revolute | JointKind::Translational | JointKind::Cylindrical)
+        matches!(
+            self,
+            JointKind::Revolute | JointKind::Translational | JointKind::Cylindrical
+        )
     }
 }
 

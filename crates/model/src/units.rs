@@ -91,7 +91,12 @@ impl Dim {
 impl fmt::Display for Dim {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut parts = Vec::new();
-        for (e, sym) in [(self.kg, "kg"), (self.m, "m"), (self.s, "s"), (self.rad, "rad")] {
+        for (e, sym) in [
+            (self.kg, "kg"),
+            (self.m, "m"),
+            (self.s, "s"),
+            (self.rad, "rad"),
+        ] {
             match e {
                 0 => {}
                 1 => parts.push(sym.to_string()),
@@ -116,7 +121,11 @@ pub enum UnitError {
     #[error("malformed unit expression `{text}`: {reason}")]
     Malformed { text: String, reason: String },
     #[error("`{text}` is {found}, but {expected} is expected here")]
-    WrongDimension { text: String, found: String, expected: String },
+    WrongDimension {
+        text: String,
+        found: String,
+        expected: String,
+    },
 }
 
 /// A unit symbol: SI factor and dimension; `prefixable` if SI prefixes apply.
@@ -130,29 +139,133 @@ struct Unit {
 const PI: f64 = std::f64::consts::PI;
 
 const UNITS: &[Unit] = &[
-    Unit { sym: "m", factor: 1.0, dim: Dim::LENGTH, prefixable: true },
-    Unit { sym: "g", factor: 1e-3, dim: Dim::MASS, prefixable: true },
-    Unit { sym: "t", factor: 1e3, dim: Dim::MASS, prefixable: false },
-    Unit { sym: "s", factor: 1.0, dim: Dim::TIME, prefixable: true },
-    Unit { sym: "min", factor: 60.0, dim: Dim::TIME, prefixable: false },
-    Unit { sym: "h", factor: 3600.0, dim: Dim::TIME, prefixable: false },
-    Unit { sym: "Hz", factor: 1.0, dim: Dim::FREQUENCY, prefixable: true },
-    Unit { sym: "N", factor: 1.0, dim: Dim::FORCE, prefixable: true },
-    Unit { sym: "Nm", factor: 1.0, dim: Dim::TORQUE, prefixable: false },
-    Unit { sym: "Pa", factor: 1.0, dim: Dim::PRESSURE, prefixable: true },
-    Unit { sym: "J", factor: 1.0, dim: Dim::TORQUE, prefixable: true },
-    Unit { sym: "W", factor: 1.0, dim: Dim::new(1, 2, -3, 0), prefixable: true },
-    Unit { sym: "rad", factor: 1.0, dim: Dim::ANGLE, prefixable: true },
-    Unit { sym: "deg", factor: PI / 180.0, dim: Dim::ANGLE, prefixable: false },
-    Unit { sym: "°", factor: PI / 180.0, dim: Dim::ANGLE, prefixable: false },
-    Unit { sym: "rev", factor: 2.0 * PI, dim: Dim::ANGLE, prefixable: false },
-    Unit { sym: "rpm", factor: 2.0 * PI / 60.0, dim: Dim::ANGULAR_VELOCITY, prefixable: false },
-    Unit { sym: "%", factor: 0.01, dim: Dim::NONE, prefixable: false },
-    Unit { sym: "g0", factor: 9.80665, dim: Dim::ACCELERATION, prefixable: false },
+    Unit {
+        sym: "m",
+        factor: 1.0,
+        dim: Dim::LENGTH,
+        prefixable: true,
+    },
+    Unit {
+        sym: "g",
+        factor: 1e-3,
+        dim: Dim::MASS,
+        prefixable: true,
+    },
+    Unit {
+        sym: "t",
+        factor: 1e3,
+        dim: Dim::MASS,
+        prefixable: false,
+    },
+    Unit {
+        sym: "s",
+        factor: 1.0,
+        dim: Dim::TIME,
+        prefixable: true,
+    },
+    Unit {
+        sym: "min",
+        factor: 60.0,
+        dim: Dim::TIME,
+        prefixable: false,
+    },
+    Unit {
+        sym: "h",
+        factor: 3600.0,
+        dim: Dim::TIME,
+        prefixable: false,
+    },
+    Unit {
+        sym: "Hz",
+        factor: 1.0,
+        dim: Dim::FREQUENCY,
+        prefixable: true,
+    },
+    Unit {
+        sym: "N",
+        factor: 1.0,
+        dim: Dim::FORCE,
+        prefixable: true,
+    },
+    Unit {
+        sym: "Nm",
+        factor: 1.0,
+        dim: Dim::TORQUE,
+        prefixable: false,
+    },
+    Unit {
+        sym: "Pa",
+        factor: 1.0,
+        dim: Dim::PRESSURE,
+        prefixable: true,
+    },
+    Unit {
+        sym: "J",
+        factor: 1.0,
+        dim: Dim::TORQUE,
+        prefixable: true,
+    },
+    Unit {
+        sym: "W",
+        factor: 1.0,
+        dim: Dim::new(1, 2, -3, 0),
+        prefixable: true,
+    },
+    Unit {
+        sym: "rad",
+        factor: 1.0,
+        dim: Dim::ANGLE,
+        prefixable: true,
+    },
+    Unit {
+        sym: "deg",
+        factor: PI / 180.0,
+        dim: Dim::ANGLE,
+        prefixable: false,
+    },
+    Unit {
+        sym: "°",
+        factor: PI / 180.0,
+        dim: Dim::ANGLE,
+        prefixable: false,
+    },
+    Unit {
+        sym: "rev",
+        factor: 2.0 * PI,
+        dim: Dim::ANGLE,
+        prefixable: false,
+    },
+    Unit {
+        sym: "rpm",
+        factor: 2.0 * PI / 60.0,
+        dim: Dim::ANGULAR_VELOCITY,
+        prefixable: false,
+    },
+    Unit {
+        sym: "%",
+        factor: 0.01,
+        dim: Dim::NONE,
+        prefixable: false,
+    },
+    Unit {
+        sym: "g0",
+        factor: 9.80665,
+        dim: Dim::ACCELERATION,
+        prefixable: false,
+    },
 ];
 
-const PREFIXES: &[(&str, f64)] =
-    &[("G", 1e9), ("M", 1e6), ("k", 1e3), ("c", 1e-2), ("m", 1e-3), ("u", 1e-6), ("µ", 1e-6), ("μ", 1e-6), ("n", 1e-9)];
+const PREFIXES: &[(&str, f64)] = &[
+    ("G", 1e9),
+    ("M", 1e6),
+    ("k", 1e3),
+    ("c", 1e-2),
+    ("m", 1e-3),
+    ("u", 1e-6),
+    ("µ", 1e-6),
+    ("μ", 1e-6),
+    ("n", 1e-9),
+];
 
 fn lookup_symbol(sym: &str) -> Option<(f64, Dim)> {
     if let Some(u) = UNITS.iter().find(|u| u.sym == sym) {
@@ -171,7 +284,10 @@ fn lookup_symbol(sym: &str) -> Option<(f64, Dim)> {
 /// Parses a unit expression (the part after the number) into an SI factor
 /// and a dimension. An empty expression is the plain number 1.
 pub fn parse_unit(expr: &str) -> Result<(f64, Dim), UnitError> {
-    let mut p = UnitParser { text: expr, chars: expr.char_indices().peekable() };
+    let mut p = UnitParser {
+        text: expr,
+        chars: expr.char_indices().peekable(),
+    };
     let (f, d) = p.product()?;
     p.skip_ws();
     if let Some((i, c)) = p.chars.peek().copied() {
@@ -196,7 +312,10 @@ impl UnitParser<'_> {
     }
 
     fn malformed(&self, reason: &str) -> UnitError {
-        UnitError::Malformed { text: self.text.to_string(), reason: reason.to_string() }
+        UnitError::Malformed {
+            text: self.text.to_string(),
+            reason: reason.to_string(),
+        }
     }
 
     /// product := factor ( (ws | '*' | '·') factor | '/' factor )*
@@ -255,7 +374,12 @@ impl UnitParser<'_> {
             Some(_) => {
                 let mut sym = String::new();
                 while let Some((_, c)) = self.chars.peek().copied() {
-                    if c.is_alphabetic() || c == '%' || c == '°' || c == 'µ' || (c.is_ascii_digit() && sym == "g") {
+                    if c.is_alphabetic()
+                        || c == '%'
+                        || c == '°'
+                        || c == 'µ'
+                        || (c.is_ascii_digit() && sym == "g")
+                    {
                         sym.push(c);
                         self.chars.next();
                     } else {
@@ -266,8 +390,10 @@ impl UnitParser<'_> {
                     let c = self.chars.peek().map(|(_, c)| *c).unwrap_or(' ');
                     return Err(self.malformed(&format!("expected a unit symbol, found `{c}`")));
                 }
-                lookup_symbol(&sym)
-                    .ok_or_else(|| UnitError::UnknownUnit { unit: sym.clone(), text: self.text.to_string() })?
+                lookup_symbol(&sym).ok_or_else(|| UnitError::UnknownUnit {
+                    unit: sym.clone(),
+                    text: self.text.to_string(),
+                })?
             }
             None => return Err(self.malformed("expected a unit after the operator")),
         };
@@ -286,7 +412,9 @@ impl UnitParser<'_> {
                     break;
                 }
             }
-            let p: i8 = num.parse().map_err(|_| self.malformed("`^` must be followed by an integer power"))?;
+            let p: i8 = num
+                .parse()
+                .map_err(|_| self.malformed("`^` must be followed by an integer power"))?;
             return Ok((f.powi(p as i32), d.powi(p)));
         }
         Ok((f, d))
@@ -305,13 +433,16 @@ fn split_number(text: &str) -> Result<(f64, &str), UnitError> {
                 || c == '-'
                 || c == '_'
                 || ((c == 'e' || c == 'E')
-                    && t[i + 1..].starts_with(|n: char| n.is_ascii_digit() || n == '-' || n == '+')
+                    && t[i + 1..]
+                        .starts_with(|n: char| n.is_ascii_digit() || n == '-' || n == '+')
                     && i > 0))
         })
         .map(|(i, _)| i)
         .unwrap_or(t.len());
     let num: String = t[..end].chars().filter(|&c| c != '_').collect();
-    let v: f64 = num.parse().map_err(|_| UnitError::NoNumber { text: text.to_string() })?;
+    let v: f64 = num.parse().map_err(|_| UnitError::NoNumber {
+        text: text.to_string(),
+    })?;
     Ok((v, t[end..].trim()))
 }
 
@@ -319,8 +450,14 @@ fn split_number(text: &str) -> Result<(f64, &str), UnitError> {
 pub fn parse_quantity(text: &str) -> Result<(f64, Dim), UnitError> {
     let (v, unit) = split_number(text)?;
     let (f, d) = parse_unit(unit).map_err(|e| match e {
-        UnitError::UnknownUnit { unit, .. } => UnitError::UnknownUnit { unit, text: text.to_string() },
-        UnitError::Malformed { reason, .. } => UnitError::Malformed { text: text.to_string(), reason },
+        UnitError::UnknownUnit { unit, .. } => UnitError::UnknownUnit {
+            unit,
+            text: text.to_string(),
+        },
+        UnitError::Malformed { reason, .. } => UnitError::Malformed {
+            text: text.to_string(),
+            reason,
+        },
         other => other,
     })?;
     Ok((v * f, d))
@@ -347,7 +484,10 @@ pub fn parse_vector(text: &str) -> Result<(Vec<f64>, Dim), UnitError> {
         match rest.find(']') {
             Some(close) => (&rest[..close], rest[close + 1..].trim()),
             None => {
-                return Err(UnitError::Malformed { text: text.to_string(), reason: "missing `]`".into() });
+                return Err(UnitError::Malformed {
+                    text: text.to_string(),
+                    reason: "missing `]`".into(),
+                });
             }
         }
     } else {
@@ -355,7 +495,10 @@ pub fn parse_vector(text: &str) -> Result<(Vec<f64>, Dim), UnitError> {
         let mut end = 0;
         for tok in t.split_whitespace() {
             if tok.trim_end_matches(',').parse::<f64>().is_ok() {
-                end = t[end..].find(tok).map(|i| end + i + tok.len()).unwrap_or(end);
+                end = t[end..]
+                    .find(tok)
+                    .map(|i| end + i + tok.len())
+                    .unwrap_or(end);
             } else {
                 break;
             }
@@ -363,15 +506,28 @@ pub fn parse_vector(text: &str) -> Result<(Vec<f64>, Dim), UnitError> {
         (&t[..end], t[end..].trim())
     };
     let mut values = Vec::new();
-    for tok in nums.split(|c: char| c == ',' || c.is_whitespace()).filter(|s| !s.is_empty()) {
-        values.push(tok.parse::<f64>().map_err(|_| UnitError::NoNumber { text: text.to_string() })?);
+    for tok in nums
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+    {
+        values.push(tok.parse::<f64>().map_err(|_| UnitError::NoNumber {
+            text: text.to_string(),
+        })?);
     }
     if values.is_empty() {
-        return Err(UnitError::NoNumber { text: text.to_string() });
+        return Err(UnitError::NoNumber {
+            text: text.to_string(),
+        });
     }
     let (f, d) = parse_unit(unit).map_err(|e| match e {
-        UnitError::UnknownUnit { unit, .. } => UnitError::UnknownUnit { unit, text: text.to_string() },
-        UnitError::Malformed { reason, .. } => UnitError::Malformed { text: text.to_string(), reason },
+        UnitError::UnknownUnit { unit, .. } => UnitError::UnknownUnit {
+            unit,
+            text: text.to_string(),
+        },
+        UnitError::Malformed { reason, .. } => UnitError::Malformed {
+            text: text.to_string(),
+            reason,
+        },
         other => other,
     })?;
     Ok((values.into_iter().map(|v| v * f).collect(), d))

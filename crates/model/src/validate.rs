@@ -14,13 +14,20 @@ use std::path::{Path, PathBuf};
 
 /// Reads and parses a TOML file into `T`; a parse error points into it.
 pub(crate) fn read_toml<T: DeserializeOwned>(path: &Path) -> Result<(T, Source), LoadError> {
-    let text = std::fs::read_to_string(path).map_err(|e| LoadError::Io { file: path.to_path_buf(), source: e })?;
+    let text = std::fs::read_to_string(path).map_err(|e| LoadError::Io {
+        file: path.to_path_buf(),
+        source: e,
+    })?;
     let src = Source::new(path, text);
     match toml::from_str::<T>(&src.text) {
         Ok(v) => Ok((v, src)),
         Err(e) => {
             let span = e.span().unwrap_or(0..0);
-            let (line, col) = if span == (0..0) { (0, 0) } else { src.line_col(span.start) };
+            let (line, col) = if span == (0..0) {
+                (0, 0)
+            } else {
+                src.line_col(span.start)
+            };
             Err(LoadError::Syntax(Diagnostic {
                 file: path.to_path_buf(),
                 line,
@@ -50,9 +57,17 @@ fn enclosing_item(text: &str, line: usize) -> String {
             break;
         }
     }
-    let Some(header) = header else { return String::new() };
-    let kind = header.rsplit('.').next().unwrap_or(&header).replace('_', " ");
-    let end = (start + 1..lines.len()).find(|&i| lines[i].trim().starts_with('[')).unwrap_or(lines.len());
+    let Some(header) = header else {
+        return String::new();
+    };
+    let kind = header
+        .rsplit('.')
+        .next()
+        .unwrap_or(&header)
+        .replace('_', " ");
+    let end = (start + 1..lines.len())
+        .find(|&i| lines[i].trim().starts_with('['))
+        .unwrap_or(lines.len());
     let name = lines[start + 1..end].iter().find_map(|l| {
         let (k, v) = l.split_once('=')?;
         (k.trim() == "name").then(|| v.trim().trim_matches('"').to_string())
@@ -139,16 +154,31 @@ struct Names<'a> {
 
 impl<'a> Names<'a> {
     fn new(kind: &'static str) -> Self {
-        Names { kind, index: HashMap::new(), order: Vec::new() }
+        Names {
+            kind,
+            index: HashMap::new(),
+            order: Vec::new(),
+        }
     }
 }
 
 impl Validator {
-    fn err(&mut self, src: &Source, span: &std::ops::Range<usize>, item: String, msg: impl Into<String>) {
+    fn err(
+        &mut self,
+        src: &Source,
+        span: &std::ops::Range<usize>,
+        item: String,
+        msg: impl Into<String>,
+    ) {
         self.errors.push(src.at(span, item, msg));
     }
 
-    fn names<'a>(&mut self, src: &Source, kind: &'static str, names: impl Iterator<Item = &'a Name>) -> Names<'a> {
+    fn names<'a>(
+        &mut self,
+        src: &Source,
+        kind: &'static str,
+        names: impl Iterator<Item = &'a Name>,
+    ) -> Names<'a> {
         let mut n = Names::new(kind);
         for name in names {
             let s = name.get_ref().as_str();
@@ -181,7 +211,14 @@ impl Validator {
     }
 
     /// Looks a reference up; reports an unknown name with a suggestion.
-    fn resolve(&mut self, src: &Source, names: &Names, owner: &str, role: &str, r: &Name) -> Option<usize> {
+    fn resolve(
+        &mut self,
+        src: &Source,
+        names: &Names,
+        owner: &str,
+        role: &str,
+        r: &Name,
+    ) -> Option<usize> {
         let s = r.get_ref().as_str();
         if let Some(&i) = names.index.get(s) {
             return Some(i);
@@ -194,16 +231,31 @@ impl Validator {
             src,
             &r.span(),
             owner.to_string(),
-            format!("{role} refers to {} `{s}`, which does not exist{hint}", names.kind),
+            format!(
+                "{role} refers to {} `{s}`, which does not exist{hint}",
+                names.kind
+            ),
         );
         None
     }
 
-    fn quantity(&mut self, src: &Source, owner: &str, key: &str, q: &Quantity, dim: Dim) -> Option<f64> {
+    fn quantity(
+        &mut self,
+        src: &Source,
+        owner: &str,
+        key: &str,
+        q: &Quantity,
+        dim: Dim,
+    ) -> Option<f64> {
         match q.get(dim) {
             Ok(v) if v.is_finite() => Some(v),
             Ok(_) => {
-                self.err(src, &q.span, owner.to_string(), format!("`{key}` is not a finite number"));
+                self.err(
+                    src,
+                    &q.span,
+                    owner.to_string(),
+                    format!("`{key}` is not a finite number"),
+                );
                 None
             }
             Err(e) => {
@@ -213,11 +265,27 @@ impl Validator {
         }
     }
 
-    fn opt_quantity(&mut self, src: &Source, owner: &str, key: &str, q: &Option<Quantity>, dim: Dim) -> Option<f64> {
-        q.as_ref().and_then(|q| self.quantity(src, owner, key, q, dim))
+    fn opt_quantity(
+        &mut self,
+        src: &Source,
+        owner: &str,
+        key: &str,
+        q: &Option<Quantity>,
+        dim: Dim,
+    ) -> Option<f64> {
+        q.as_ref()
+            .and_then(|q| self.quantity(src, owner, key, q, dim))
     }
 
-    fn vector(&mut self, src: &Source, owner: &str, key: &str, v: &Vector, dim: Dim, len: usize) -> Option<Vec<f64>> {
+    fn vector(
+        &mut self,
+        src: &Source,
+        owner: &str,
+        key: &str,
+        v: &Vector,
+        dim: Dim,
+        len: usize,
+    ) -> Option<Vec<f64>> {
         match v.get(dim, len) {
             Ok(x) if x.iter().all(|c| c.is_finite()) => Some(x),
             Ok(_) => {
@@ -236,9 +304,17 @@ impl Validator {
         }
     }
 
-    fn vec3(&mut self, src: &Source, owner: &str, key: &str, v: &Option<Vector>, dim: Dim) -> Option<[f64; 3]> {
+    fn vec3(
+        &mut self,
+        src: &Source,
+        owner: &str,
+        key: &str,
+        v: &Option<Vector>,
+        dim: Dim,
+    ) -> Option<[f64; 3]> {
         let v = v.as_ref()?;
-        self.vector(src, owner, key, v, dim, 3).map(|x| [x[0], x[1], x[2]])
+        self.vector(src, owner, key, v, dim, 3)
+            .map(|x| [x[0], x[1], x[2]])
     }
 
     /// A unit direction from a vector; zero vectors are refused.
@@ -249,13 +325,24 @@ impl Validator {
         })?;
         let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
         if n < 1e-12 {
-            self.err(src, &v.span, owner.to_string(), format!("`{key}` is the zero vector; an axis needs a direction"));
+            self.err(
+                src,
+                &v.span,
+                owner.to_string(),
+                format!("`{key}` is the zero vector; an axis needs a direction"),
+            );
             return None;
         }
         Some([a[0] / n, a[1] / n, a[2] / n])
     }
 
-    fn rotation(&mut self, src: &Source, owner: &str, span: &std::ops::Range<usize>, r: &Option<RotationSpec>) -> Mat3 {
+    fn rotation(
+        &mut self,
+        src: &Source,
+        owner: &str,
+        span: &std::ops::Range<usize>,
+        r: &Option<RotationSpec>,
+    ) -> Mat3 {
         let list: Vec<&AxisAngle> = match r {
             None => return IDENTITY,
             Some(RotationSpec::One(a)) => vec![a],
@@ -275,7 +362,12 @@ impl Validator {
             };
             let n = (a.axis[0].powi(2) + a.axis[1].powi(2) + a.axis[2].powi(2)).sqrt();
             if n < 1e-12 {
-                self.err(src, span, owner.to_string(), "rotation axis is the zero vector");
+                self.err(
+                    src,
+                    span,
+                    owner.to_string(),
+                    "rotation axis is the zero vector",
+                );
                 continue;
             }
             if let Some(angle) = angle {
@@ -293,17 +385,30 @@ impl Validator {
             match q {
                 Some(q) => v.quantity(src, owner, key, q, d),
                 None => {
-                    v.err(src, &span, owner.to_string(), format!("a `{kind}` law needs `{key}`"));
+                    v.err(
+                        src,
+                        &span,
+                        owner.to_string(),
+                        format!("a `{kind}` law needs `{key}`"),
+                    );
                     None
                 }
             }
         };
-        let from = law.from.as_ref().map(|q| self.quantity(src, owner, "from", q, dim)).unwrap_or(Some(0.0));
+        let from = law
+            .from
+            .as_ref()
+            .map(|q| self.quantity(src, owner, "from", q, dim))
+            .unwrap_or(Some(0.0));
         match kind {
             "constant" => need(self, "value", &law.value, dim).map(Law::Constant),
             "ramp" => {
                 let to = need(self, "value", &law.value, dim);
-                let t0 = law.t0.as_ref().map(|q| self.quantity(src, owner, "t0", q, Dim::TIME)).unwrap_or(Some(0.0));
+                let t0 = law
+                    .t0
+                    .as_ref()
+                    .map(|q| self.quantity(src, owner, "t0", q, Dim::TIME))
+                    .unwrap_or(Some(0.0));
                 let t1 = need(self, "t1", &law.t1, Dim::TIME);
                 let (from, to, t0, t1) = (from?, to?, t0?, t1?);
                 if t1 <= t0 {
@@ -319,16 +424,37 @@ impl Validator {
             }
             "step" => {
                 let to = need(self, "value", &law.value, dim);
-                let t0 = law.t0.as_ref().map(|q| self.quantity(src, owner, "t0", q, Dim::TIME)).unwrap_or(Some(0.0));
-                Some(Law::Step { from: from?, to: to?, t0: t0? })
+                let t0 = law
+                    .t0
+                    .as_ref()
+                    .map(|q| self.quantity(src, owner, "t0", q, Dim::TIME))
+                    .unwrap_or(Some(0.0));
+                Some(Law::Step {
+                    from: from?,
+                    to: to?,
+                    t0: t0?,
+                })
             }
             "release" => {
-                let to = law.value.as_ref().map(|q| self.quantity(src, owner, "value", q, dim)).unwrap_or(Some(0.0));
-                let t0 = law.t0.as_ref().map(|q| self.quantity(src, owner, "t0", q, Dim::TIME)).unwrap_or(Some(0.0));
+                let to = law
+                    .value
+                    .as_ref()
+                    .map(|q| self.quantity(src, owner, "value", q, dim))
+                    .unwrap_or(Some(0.0));
+                let t0 = law
+                    .t0
+                    .as_ref()
+                    .map(|q| self.quantity(src, owner, "t0", q, Dim::TIME))
+                    .unwrap_or(Some(0.0));
                 let tr = need(self, "t1", &law.t1, Dim::TIME);
                 let (from, to, t0, tr) = (from?, to?, t0?, tr?);
                 if tr <= 0.0 {
-                    self.err(src, &span, owner.to_string(), "a release needs a positive transition time `t1`");
+                    self.err(
+                        src,
+                        &span,
+                        owner.to_string(),
+                        "a release needs a positive transition time `t1`",
+                    );
                     return None;
                 }
                 Some(Law::Release { from, to, t0, tr })
@@ -336,11 +462,19 @@ impl Validator {
             "harmonic" => {
                 let a = need(self, "value", &law.value, dim);
                 let f = need(self, "frequency", &law.frequency, Dim::FREQUENCY);
-                Some(Law::Harmonic { amplitude: a?, frequency: f? })
+                Some(Law::Harmonic {
+                    amplitude: a?,
+                    frequency: f?,
+                })
             }
             "table" => {
                 let (Some(t), Some(y)) = (&law.times, &law.values) else {
-                    self.err(src, &span, owner.to_string(), "a `table` law needs `times` and `values`");
+                    self.err(
+                        src,
+                        &span,
+                        owner.to_string(),
+                        "a `table` law needs `times` and `values`",
+                    );
                     return None;
                 };
                 let n = t.si.len();
@@ -356,26 +490,41 @@ impl Validator {
                     return None;
                 };
                 if n < 2 || times.windows(2).any(|w| w[1] <= w[0]) {
-                    self.err(src, &t.span, owner.to_string(), "`times` needs at least two strictly increasing entries");
+                    self.err(
+                        src,
+                        &t.span,
+                        owner.to_string(),
+                        "`times` needs at least two strictly increasing entries",
+                    );
                     return None;
                 }
                 Some(Law::Table { times, values })
             }
             other => {
                 let kinds = ["constant", "ramp", "step", "table", "release", "harmonic"];
-                let hint = did_you_mean(other, kinds).map(|c| format!("; did you mean `{c}`?")).unwrap_or_default();
+                let hint = did_you_mean(other, kinds)
+                    .map(|c| format!("; did you mean `{c}`?"))
+                    .unwrap_or_default();
                 self.err(
                     src,
                     &span,
                     owner.to_string(),
-                    format!("unknown law kind `{other}` (one of {}){hint}", kinds.join(", ")),
+                    format!(
+                        "unknown law kind `{other}` (one of {}){hint}",
+                        kinds.join(", ")
+                    ),
                 );
                 None
             }
         }
     }
 
-    fn component(&mut self, c: &ComponentSpec, src: &Source, name_override: Option<&Name>) -> Component {
+    fn component(
+        &mut self,
+        c: &ComponentSpec,
+        src: &Source,
+        name_override: Option<&Name>,
+    ) -> Component {
         let name = name_override.unwrap_or(&c.name);
         let it = item("component", name);
         let thickness = self.opt_quantity(src, &it, "thickness", &c.thickness, Dim::LENGTH);
@@ -410,11 +559,16 @@ impl Validator {
                     it.clone(),
                     "`modes` is missing: give `{ count = N }` or `{ fmax = \"12 kHz\" }`",
                 );
-                ModeSelection { count: None, fmax: None }
+                ModeSelection {
+                    count: None,
+                    fmax: None,
+                }
             }
             Some(m) => self.modes(src, &it, &name.span(), m),
         };
-        let damping = self.opt_quantity(src, &it, "damping", &c.damping, Dim::NONE).unwrap_or(0.0);
+        let damping = self
+            .opt_quantity(src, &it, "damping", &c.damping, Dim::NONE)
+            .unwrap_or(0.0);
         if !(0.0..1.0).contains(&damping) {
             self.err(
                 src,
@@ -436,7 +590,10 @@ impl Validator {
         let mut clamp = Vec::new();
         if let Some(b) = &c.boundary {
             for cl in &b.clamp {
-                if self.resolve(src, &inames, &it, "boundary.clamp", cl).is_some() {
+                if self
+                    .resolve(src, &inames, &it, "boundary.clamp", cl)
+                    .is_some()
+                {
                     clamp.push(cl.get_ref().clone());
                 }
             }
@@ -451,16 +608,37 @@ impl Validator {
             damping,
             interfaces,
             clamp,
-            outputs: c.outputs.iter().map(|o| (o.name.get_ref().clone(), o.nodes.get_ref().clone())).collect(),
-            superelement: c.superelement.as_ref().map(|m| relative(&src.path, m.get_ref())),
+            outputs: c
+                .outputs
+                .iter()
+                .map(|o| (o.name.get_ref().clone(), o.nodes.get_ref().clone()))
+                .collect(),
+            superelement: c
+                .superelement
+                .as_ref()
+                .map(|m| relative(&src.path, m.get_ref())),
         }
     }
 
-    fn modes(&mut self, src: &Source, it: &str, span: &std::ops::Range<usize>, m: &ModesSpec) -> ModeSelection {
-        let mut modes = ModeSelection { count: None, fmax: None };
+    fn modes(
+        &mut self,
+        src: &Source,
+        it: &str,
+        span: &std::ops::Range<usize>,
+        m: &ModesSpec,
+    ) -> ModeSelection {
+        let mut modes = ModeSelection {
+            count: None,
+            fmax: None,
+        };
         if let Some(n) = &m.count {
             if *n.get_ref() <= 0 {
-                self.err(src, &n.span(), it.to_string(), format!("modes.count must be positive, got {}", n.get_ref()));
+                self.err(
+                    src,
+                    &n.span(),
+                    it.to_string(),
+                    format!("modes.count must be positive, got {}", n.get_ref()),
+                );
             } else {
                 modes.count = Some(*n.get_ref() as usize);
             }
@@ -474,7 +652,10 @@ impl Validator {
 
     fn gear_data(&mut self, g: &GearPairSpec, src: &Source) -> GearData {
         let it = item("gear pair", &g.name);
-        let mut d = GearData { time_varying: true, ..Default::default() };
+        let mut d = GearData {
+            time_varying: true,
+            ..Default::default()
+        };
         if let Some(t) = &g.teeth {
             let z = t.get_ref();
             if z.len() != 2 || z.iter().any(|&n| n < 5) {
@@ -488,8 +669,10 @@ impl Validator {
                 d.teeth = Some([z[0] as u32, z[1] as u32]);
             }
         }
-        d.normal_module = self.opt_quantity(src, &it, "normal_module", &g.normal_module, Dim::LENGTH);
-        d.pressure_angle = self.opt_quantity(src, &it, "pressure_angle", &g.pressure_angle, Dim::ANGLE);
+        d.normal_module =
+            self.opt_quantity(src, &it, "normal_module", &g.normal_module, Dim::LENGTH);
+        d.pressure_angle =
+            self.opt_quantity(src, &it, "pressure_angle", &g.pressure_angle, Dim::ANGLE);
         d.helix_angle = self.opt_quantity(src, &it, "helix_angle", &g.helix_angle, Dim::ANGLE);
         d.profile_shift = g
             .profile_shift
@@ -497,7 +680,8 @@ impl Validator {
             .and_then(|v| self.vector(src, &it, "profile_shift", v, Dim::NONE, 2))
             .map(|v| [v[0], v[1]]);
         d.face_width = self.opt_quantity(src, &it, "face_width", &g.face_width, Dim::LENGTH);
-        d.centre_distance = self.opt_quantity(src, &it, "centre_distance", &g.centre_distance, Dim::LENGTH);
+        d.centre_distance =
+            self.opt_quantity(src, &it, "centre_distance", &g.centre_distance, Dim::LENGTH);
         d.tip_diameter = g
             .tip_diameter
             .as_ref()
@@ -506,8 +690,11 @@ impl Validator {
         d.dedendum = self.opt_quantity(src, &it, "dedendum", &g.dedendum, Dim::NONE);
         d.web_ratio = self.opt_quantity(src, &it, "web_ratio", &g.web_ratio, Dim::NONE);
         d.rim_ratio = self.opt_quantity(src, &it, "rim_ratio", &g.rim_ratio, Dim::NONE);
-        d.radii =
-            g.radii.as_ref().and_then(|v| self.vector(src, &it, "radii", v, Dim::LENGTH, 2)).map(|v| [v[0], v[1]]);
+        d.radii = g
+            .radii
+            .as_ref()
+            .and_then(|v| self.vector(src, &it, "radii", v, Dim::LENGTH, 2))
+            .map(|v| [v[0], v[1]]);
         d.stiffness = self.opt_quantity(src, &it, "stiffness", &g.stiffness, Dim::STIFFNESS);
         d.mesh_damping = self.opt_quantity(src, &it, "mesh_damping", &g.mesh_damping, Dim::NONE);
         d.restitution = self.opt_quantity(src, &it, "restitution", &g.restitution, Dim::NONE);
@@ -515,7 +702,12 @@ impl Validator {
             Some(q) => {
                 if let Some(b) = self.quantity(src, &it, "backlash", q, Dim::LENGTH) {
                     if b < 0.0 {
-                        self.err(src, &q.span, it.clone(), format!("backlash must not be negative, got {b} m"));
+                        self.err(
+                            src,
+                            &q.span,
+                            it.clone(),
+                            format!("backlash must not be negative, got {b} m"),
+                        );
                     }
                     d.backlash = b;
                 }
@@ -527,9 +719,17 @@ impl Validator {
                 "`backlash` is missing (total normal backlash, e.g. \"75 um\"; 0 for none)",
             ),
         }
-        for (key, v, pos) in [("normal_module", d.normal_module, true), ("face_width", d.face_width, true)] {
+        for (key, v, pos) in [
+            ("normal_module", d.normal_module, true),
+            ("face_width", d.face_width, true),
+        ] {
             if pos && matches!(v, Some(x) if x <= 0.0) {
-                self.err(src, &g.name.span(), it.clone(), format!("`{key}` must be positive"));
+                self.err(
+                    src,
+                    &g.name.span(),
+                    it.clone(),
+                    format!("`{key}` must be positive"),
+                );
             }
         }
         if let Some(r) = d.restitution {
@@ -604,11 +804,17 @@ impl Validator {
             return None;
         };
         let Some(m) = mname else {
-            return Some(MarkerRef { part: pi, marker: None });
+            return Some(MarkerRef {
+                part: pi,
+                marker: None,
+            });
         };
         let markers = &specs[pi].markers;
         match markers.iter().position(|mk| mk.name.get_ref() == m) {
-            Some(mi) => Some(MarkerRef { part: pi, marker: Some(mi) }),
+            Some(mi) => Some(MarkerRef {
+                part: pi,
+                marker: Some(mi),
+            }),
             None => {
                 let hint = did_you_mean(m, markers.iter().map(|mk| mk.name.get_ref().as_str()))
                     .map(|c| format!("; did you mean `{pname}.{c}`?"))
@@ -636,7 +842,9 @@ impl Validator {
         let _sensors_n = self.names(src, "sensor", f.sensors.iter().map(|x| &x.name));
         let _cases_n = self.names(src, "load case", f.load_cases.iter().map(|x| &x.name));
 
-        let gravity = self.vec3(src, "model", "gravity", &f.model.gravity, Dim::ACCELERATION).unwrap_or([0.0; 3]);
+        let gravity = self
+            .vec3(src, "model", "gravity", &f.model.gravity, Dim::ACCELERATION)
+            .unwrap_or([0.0; 3]);
 
         // Components (possibly from their own files).
         let mut components = Vec::new();
@@ -648,7 +856,8 @@ impl Validator {
                         let mut comp = self.component(&cf.component, &csrc, Some(&c.name));
                         // Keys given in the model override the file's.
                         if let Some(m) = &c.modes {
-                            comp.modes = self.modes(src, &item("component", &c.name), &c.name.span(), m);
+                            comp.modes =
+                                self.modes(src, &item("component", &c.name), &c.name.span(), m);
                         }
                         comp
                     }
@@ -668,7 +877,10 @@ impl Validator {
                             mesh: None,
                             thickness: None,
                             material: None,
-                            modes: ModeSelection { count: None, fmax: None },
+                            modes: ModeSelection {
+                                count: None,
+                                fmax: None,
+                            },
                             damping: 0.0,
                             interfaces: vec![],
                             clamp: vec![],
@@ -694,7 +906,12 @@ impl Validator {
             if p.ground {
                 grounds.push(pi);
                 if p.component.is_some() {
-                    self.err(src, &p.name.span(), it.clone(), "the ground cannot be flexible");
+                    self.err(
+                        src,
+                        &p.name.span(),
+                        it.clone(),
+                        "the ground cannot be flexible",
+                    );
                 }
             } else {
                 match &p.mass {
@@ -707,7 +924,12 @@ impl Validator {
                     Some(q) => {
                         if let Some(m) = self.quantity(src, &it, "mass", q, Dim::MASS) {
                             if m <= 0.0 {
-                                self.err(src, &q.span, it.clone(), format!("mass must be positive, got {m} kg"));
+                                self.err(
+                                    src,
+                                    &q.span,
+                                    it.clone(),
+                                    format!("mass must be positive, got {m} kg"),
+                                );
                             }
                             mass = m;
                         }
@@ -723,9 +945,19 @@ impl Validator {
                     Some(v) => {
                         let n = v.si.len();
                         if n != 3 && n != 6 {
-                            self.err(src, &v.span, it.clone(), format!("`inertia` needs 3 or 6 components, got {n}"));
-                        } else if let Some(c) = self.vector(src, &it, "inertia", v, Dim::INERTIA, n) {
-                            let (ixy, iyz, izx) = if n == 6 { (c[3], c[4], c[5]) } else { (0.0, 0.0, 0.0) };
+                            self.err(
+                                src,
+                                &v.span,
+                                it.clone(),
+                                format!("`inertia` needs 3 or 6 components, got {n}"),
+                            );
+                        } else if let Some(c) = self.vector(src, &it, "inertia", v, Dim::INERTIA, n)
+                        {
+                            let (ixy, iyz, izx) = if n == 6 {
+                                (c[3], c[4], c[5])
+                            } else {
+                                (0.0, 0.0, 0.0)
+                            };
                             inertia = [[c[0], ixy, izx], [ixy, c[1], iyz], [izx, iyz, c[2]]];
                             if let Err(msg) = check_inertia(&inertia) {
                                 self.err(src, &v.span, it.clone(), msg);
@@ -771,9 +1003,13 @@ impl Validator {
                 name: p.name.get_ref().clone(),
                 ground: p.ground,
                 mass,
-                cm: self.vec3(src, &it, "cm", &p.cm, Dim::LENGTH).unwrap_or([0.0; 3]),
+                cm: self
+                    .vec3(src, &it, "cm", &p.cm, Dim::LENGTH)
+                    .unwrap_or([0.0; 3]),
                 inertia,
-                position: self.vec3(src, &it, "position", &p.position, Dim::LENGTH).unwrap_or([0.0; 3]),
+                position: self
+                    .vec3(src, &it, "position", &p.position, Dim::LENGTH)
+                    .unwrap_or([0.0; 3]),
                 rotation: self.rotation(src, &it, &p.name.span(), &p.rotation),
                 component,
                 markers,
@@ -808,7 +1044,10 @@ impl Validator {
                         src,
                         &f.parts[g].name.span(),
                         item("part", &f.parts[g].name),
-                        format!("a second ground part (the first is `{}`)", f.parts[grounds[0]].name.get_ref()),
+                        format!(
+                            "a second ground part (the first is `{}`)",
+                            f.parts[grounds[0]].name.get_ref()
+                        ),
                     );
                 }
             }
@@ -877,8 +1116,14 @@ impl Validator {
             joints.push(Joint {
                 name: jt.name.get_ref().clone(),
                 kind,
-                i: i.unwrap_or(MarkerRef { part: 0, marker: None }),
-                j: j.unwrap_or(MarkerRef { part: 0, marker: None }),
+                i: i.unwrap_or(MarkerRef {
+                    part: 0,
+                    marker: None,
+                }),
+                j: j.unwrap_or(MarkerRef {
+                    part: 0,
+                    marker: None,
+                }),
                 at,
                 axis,
                 axis_j,
@@ -886,7 +1131,11 @@ impl Validator {
         }
 
         // Couplers and motions.
-        let single_joint = |v: &mut Validator, owner: &str, role: &str, r: &Name| -> Option<usize> {
+        let single_joint = |v: &mut Validator,
+                            owner: &str,
+                            role: &str,
+                            r: &Name|
+         -> Option<usize> {
             let ji = v.resolve(src, &joints_n, owner, role, r)?;
             let k = *f.joints[ji].kind.get_ref();
             if !k.single_coordinate() {
@@ -917,9 +1166,18 @@ impl Validator {
             }
             if let (Some(a), Some(b), Some(r)) = (a, b, r) {
                 if a == b {
-                    self.err(src, &c.joints[1].span(), it.clone(), "ties a joint to itself");
+                    self.err(
+                        src,
+                        &c.joints[1].span(),
+                        it.clone(),
+                        "ties a joint to itself",
+                    );
                 }
-                couplers.push(Coupler { name: c.name.get_ref().clone(), joints: [a, b], ratio: r });
+                couplers.push(Coupler {
+                    name: c.name.get_ref().clone(),
+                    joints: [a, b],
+                    ratio: r,
+                });
             }
         }
         let mut motions = Vec::new();
@@ -927,11 +1185,21 @@ impl Validator {
             let it = item("motion", &m.name);
             let ji = single_joint(self, &it, "joint", &m.joint);
             let dim = ji
-                .map(|j| if *f.joints[j].kind.get_ref() == JointKind::Translational { Dim::LENGTH } else { Dim::ANGLE })
+                .map(|j| {
+                    if *f.joints[j].kind.get_ref() == JointKind::Translational {
+                        Dim::LENGTH
+                    } else {
+                        Dim::ANGLE
+                    }
+                })
                 .unwrap_or(Dim::ANGLE);
             let law = self.law(src, &it, &m.law, dim);
             if let (Some(joint), Some(law)) = (ji, law) {
-                motions.push(Motion { name: m.name.get_ref().clone(), joint, law });
+                motions.push(Motion {
+                    name: m.name.get_ref().clone(),
+                    joint,
+                    law,
+                });
             }
         }
 
@@ -942,41 +1210,76 @@ impl Validator {
             let pinion = match &g.pinion {
                 Some(p) => self.resolve(src, &parts_n, &it, "`pinion`", p),
                 None => {
-                    self.err(src, &g.name.span(), it.clone(), "`pinion` (a part) is missing");
+                    self.err(
+                        src,
+                        &g.name.span(),
+                        it.clone(),
+                        "`pinion` (a part) is missing",
+                    );
                     None
                 }
             };
             let wheel = match &g.wheel {
                 Some(p) => self.resolve(src, &parts_n, &it, "`wheel`", p),
                 None => {
-                    self.err(src, &g.name.span(), it.clone(), "`wheel` (a part) is missing");
+                    self.err(
+                        src,
+                        &g.name.span(),
+                        it.clone(),
+                        "`wheel` (a part) is missing",
+                    );
                     None
                 }
             };
             if pinion.is_some() && pinion == wheel {
-                self.err(src, &g.wheel.as_ref().unwrap().span(), it.clone(), "pinion and wheel are the same part");
+                self.err(
+                    src,
+                    &g.wheel.as_ref().unwrap().span(),
+                    it.clone(),
+                    "pinion and wheel are the same part",
+                );
             }
             let (data, source) = if let Some(file) = &g.file {
                 let path = relative(&src.path, file.get_ref());
                 match read_toml::<GearFile>(&path) {
                     Ok((gf, gsrc)) => (self.gear_data(&gf.gear_pair, &gsrc), path),
                     Err(e) => {
-                        let first = e.diagnostics().first().map(|d| d.to_string()).unwrap_or_default();
-                        self.err(src, &file.span(), it.clone(), format!("cannot load gear file: {first}"));
+                        let first = e
+                            .diagnostics()
+                            .first()
+                            .map(|d| d.to_string())
+                            .unwrap_or_default();
+                        self.err(
+                            src,
+                            &file.span(),
+                            it.clone(),
+                            format!("cannot load gear file: {first}"),
+                        );
                         (GearData::default(), path)
                     }
                 }
             } else {
                 (self.gear_data(g, src), src.path.clone())
             };
-            gear_pairs.push(GearPair { name: g.name.get_ref().clone(), source, pinion, wheel, data });
+            gear_pairs.push(GearPair {
+                name: g.name.get_ref().clone(),
+                source,
+                pinion,
+                wheel,
+                data,
+            });
         }
 
         // Forces.
         let mut forces = Vec::new();
         for fs in &f.forces {
-            if let Some(kind) = self.force(src, fs, &parts_n, &f.parts, &joints_n, &f.joints, &gears_n) {
-                forces.push(Force { name: fs.name.get_ref().clone(), kind });
+            if let Some(kind) =
+                self.force(src, fs, &parts_n, &f.parts, &joints_n, &f.joints, &gears_n)
+            {
+                forces.push(Force {
+                    name: fs.name.get_ref().clone(),
+                    kind,
+                });
             }
         }
 
@@ -984,7 +1287,10 @@ impl Validator {
         let mut sensors = Vec::new();
         for s in &f.sensors {
             let it = item("sensor", &s.name);
-            let q = SensorQuantity::ALL.iter().find(|(n, _)| n == s.quantity.get_ref()).map(|x| x.1);
+            let q = SensorQuantity::ALL
+                .iter()
+                .find(|(n, _)| n == s.quantity.get_ref())
+                .map(|x| x.1);
             if q.is_none() {
                 let names = SensorQuantity::ALL.map(|x| x.0);
                 let hint = did_you_mean(s.quantity.get_ref(), names)
@@ -997,7 +1303,10 @@ impl Validator {
                     format!("unknown quantity `{}`{hint}", s.quantity.get_ref()),
                 );
             }
-            let given = [s.at.is_some(), s.joint.is_some(), s.force.is_some()].iter().filter(|&&b| b).count();
+            let given = [s.at.is_some(), s.joint.is_some(), s.force.is_some()]
+                .iter()
+                .filter(|&&b| b)
+                .count();
             if given != 1 {
                 self.err(
                     src,
@@ -1008,20 +1317,31 @@ impl Validator {
                 continue;
             }
             let target = if let Some(a) = &s.at {
-                self.marker_ref(src, &parts_n, &f.parts, &it, "`at`", a).map(SensorTarget::Marker)
+                self.marker_ref(src, &parts_n, &f.parts, &it, "`at`", a)
+                    .map(SensorTarget::Marker)
             } else if let Some(j) = &s.joint {
-                self.resolve(src, &joints_n, &it, "`joint`", j).map(SensorTarget::Joint)
+                self.resolve(src, &joints_n, &it, "`joint`", j)
+                    .map(SensorTarget::Joint)
             } else {
                 let r = s.force.as_ref().unwrap();
                 if let Some(&g) = gears_n.index.get(r.get_ref().as_str()) {
                     Some(SensorTarget::GearPair(g))
                 } else {
-                    self.resolve(src, &forces_n, &it, "`force`", r).map(SensorTarget::Force)
+                    self.resolve(src, &forces_n, &it, "`force`", r)
+                        .map(SensorTarget::Force)
                 }
             };
-            let direction = s.direction.as_ref().and_then(|d| self.axis(src, &it, "direction", d));
+            let direction = s
+                .direction
+                .as_ref()
+                .and_then(|d| self.axis(src, &it, "direction", d));
             if let (Some(quantity), Some(target)) = (q, target) {
-                sensors.push(Sensor { name: s.name.get_ref().clone(), quantity, target, direction });
+                sensors.push(Sensor {
+                    name: s.name.get_ref().clone(),
+                    quantity,
+                    target,
+                    direction,
+                });
             }
         }
 
@@ -1032,10 +1352,19 @@ impl Validator {
             let duration = self.quantity(src, &it, "duration", &lc.duration, Dim::TIME);
             if let Some(d) = duration {
                 if d <= 0.0 {
-                    self.err(src, &lc.duration.span, it.clone(), format!("duration must be positive, got {d} s"));
+                    self.err(
+                        src,
+                        &lc.duration.span,
+                        it.clone(),
+                        format!("duration must be positive, got {d} s"),
+                    );
                 }
             }
-            let initial = match lc.initial.as_ref().map(|s| (s.get_ref().as_str(), s.span())) {
+            let initial = match lc
+                .initial
+                .as_ref()
+                .map(|s| (s.get_ref().as_str(), s.span()))
+            {
                 None | Some(("assembled", _)) => InitialState::Assembled,
                 Some(("static", _)) => InitialState::Static,
                 Some(("given", _)) => InitialState::Given,
@@ -1051,7 +1380,10 @@ impl Validator {
             };
             let active = match &lc.forces {
                 None => (0..f.forces.len()).collect(),
-                Some(list) => list.iter().filter_map(|r| self.resolve(src, &forces_n, &it, "`forces`", r)).collect(),
+                Some(list) => list
+                    .iter()
+                    .filter_map(|r| self.resolve(src, &forces_n, &it, "`forces`", r))
+                    .collect(),
             };
             let mut speeds = Vec::new();
             for sp in &lc.speeds {
@@ -1066,10 +1398,13 @@ impl Validator {
                     }
                 }
             }
-            let output_rate = self.opt_quantity(src, &it, "output_rate", &lc.output_rate, Dim::FREQUENCY);
+            let output_rate =
+                self.opt_quantity(src, &it, "output_rate", &lc.output_rate, Dim::FREQUENCY);
             let mut integ = IntegratorSettings::default();
             if let Some(is) = &lc.integrator {
-                if let Some(r) = self.opt_quantity(src, &it, "integrator.rho_inf", &is.rho_inf, Dim::NONE) {
+                if let Some(r) =
+                    self.opt_quantity(src, &it, "integrator.rho_inf", &is.rho_inf, Dim::NONE)
+                {
                     if !(0.0..=1.0).contains(&r) {
                         self.err(
                             src,
@@ -1081,8 +1416,11 @@ impl Validator {
                     integ.rho_inf = r;
                 }
                 integ.step = self.opt_quantity(src, &it, "integrator.step", &is.step, Dim::TIME);
-                integ.max_step = self.opt_quantity(src, &it, "integrator.max_step", &is.max_step, Dim::TIME);
-                if let Some(t) = self.opt_quantity(src, &it, "integrator.tolerance", &is.tolerance, Dim::NONE) {
+                integ.max_step =
+                    self.opt_quantity(src, &it, "integrator.max_step", &is.max_step, Dim::TIME);
+                if let Some(t) =
+                    self.opt_quantity(src, &it, "integrator.tolerance", &is.tolerance, Dim::NONE)
+                {
                     integ.tolerance = t;
                 }
                 if let Some(m) = &is.mode {
@@ -1094,14 +1432,21 @@ impl Validator {
                                 src,
                                 &m.span(),
                                 it.clone(),
-                                format!("`integrator.mode` is `fixed` or `adaptive`, not `{other}`"),
+                                format!(
+                                    "`integrator.mode` is `fixed` or `adaptive`, not `{other}`"
+                                ),
                             );
                             StepMode::Adaptive
                         }
                     };
                 }
                 if integ.mode == StepMode::Fixed && integ.step.is_none() {
-                    self.err(src, &lc.name.span(), it.clone(), "a fixed-step run needs `integrator.step`");
+                    self.err(
+                        src,
+                        &lc.name.span(),
+                        it.clone(),
+                        "a fixed-step run needs `integrator.step`",
+                    );
                 }
             }
             load_cases.push(LoadCase {
@@ -1151,7 +1496,12 @@ impl Validator {
             match r {
                 Some(r) => v.marker_ref(src, parts_n, parts, &it, role, r),
                 None => {
-                    v.err(src, &kspan, it.clone(), format!("a `{kind}` force needs `{}`", role.trim_matches('`')));
+                    v.err(
+                        src,
+                        &kspan,
+                        it.clone(),
+                        format!("a `{kind}` force needs `{}`", role.trim_matches('`')),
+                    );
                     None
                 }
             }
@@ -1177,7 +1527,12 @@ impl Validator {
                     Some(ji)
                 }
                 None => {
-                    v.err(src, &kspan, it.clone(), format!("a `{kind}` force needs `joint`"));
+                    v.err(
+                        src,
+                        &kspan,
+                        it.clone(),
+                        format!("a `{kind}` force needs `joint`"),
+                    );
                     None
                 }
             }
@@ -1185,22 +1540,38 @@ impl Validator {
         let nonneg = |v: &mut Validator, key: &str, q: &Option<Quantity>, d: Dim| -> Option<f64> {
             let x = q.as_ref().and_then(|q| v.quantity(src, &it, key, q, d))?;
             if x < 0.0 {
-                v.err(src, &q.as_ref().unwrap().span, it.clone(), format!("`{key}` must not be negative, got {x}"));
+                v.err(
+                    src,
+                    &q.as_ref().unwrap().span,
+                    it.clone(),
+                    format!("`{key}` must not be negative, got {x}"),
+                );
             }
             Some(x)
         };
         match kind {
             "torque" | "force" => {
                 let i = need_marker(self, "`i`", &fs.i);
-                let j = fs.j.as_ref().and_then(|r| self.marker_ref(src, parts_n, parts, &it, "`j`", r));
+                let j =
+                    fs.j.as_ref()
+                        .and_then(|r| self.marker_ref(src, parts_n, parts, &it, "`j`", r));
                 let axis = match &fs.axis {
                     Some(a) => self.axis(src, &it, "axis", a),
                     None => {
-                        self.err(src, &kspan, it.clone(), format!("a `{kind}` needs an `axis`"));
+                        self.err(
+                            src,
+                            &kspan,
+                            it.clone(),
+                            format!("a `{kind}` needs an `axis`"),
+                        );
                         None
                     }
                 };
-                let dim = if kind == "torque" { Dim::TORQUE } else { Dim::FORCE };
+                let dim = if kind == "torque" {
+                    Dim::TORQUE
+                } else {
+                    Dim::FORCE
+                };
                 let law = match &fs.law {
                     Some(l) => self.law(src, &it, l, dim),
                     None => {
@@ -1217,10 +1588,18 @@ impl Validator {
             }
             "rotational_spring_damper" => {
                 let joint = joint_of(self);
-                let k = nonneg(self, "stiffness", &fs.stiffness, Dim::TORSIONAL_STIFFNESS).unwrap_or(0.0);
+                let k = nonneg(self, "stiffness", &fs.stiffness, Dim::TORSIONAL_STIFFNESS)
+                    .unwrap_or(0.0);
                 let c = nonneg(self, "damping", &fs.damping, Dim::TORSIONAL_DAMPING).unwrap_or(0.0);
-                let preload = self.opt_quantity(src, &it, "preload", &fs.preload, Dim::TORQUE).unwrap_or(0.0);
-                Some(ForceKind::RotationalSpringDamper { joint: joint?, stiffness: k, damping: c, preload })
+                let preload = self
+                    .opt_quantity(src, &it, "preload", &fs.preload, Dim::TORQUE)
+                    .unwrap_or(0.0);
+                Some(ForceKind::RotationalSpringDamper {
+                    joint: joint?,
+                    stiffness: k,
+                    damping: c,
+                    preload,
+                })
             }
             "spring_damper" => {
                 let i = need_marker(self, "`i`", &fs.i);
@@ -1228,7 +1607,13 @@ impl Validator {
                 let k = nonneg(self, "stiffness", &fs.stiffness, Dim::STIFFNESS).unwrap_or(0.0);
                 let c = nonneg(self, "damping", &fs.damping, Dim::DAMPING).unwrap_or(0.0);
                 let length = self.opt_quantity(src, &it, "length", &fs.length, Dim::LENGTH);
-                Some(ForceKind::SpringDamper { i: i?, j: j?, stiffness: k, damping: c, length })
+                Some(ForceKind::SpringDamper {
+                    i: i?,
+                    j: j?,
+                    stiffness: k,
+                    damping: c,
+                    length,
+                })
             }
             "bushing" => {
                 let i = need_marker(self, "`i`", &fs.i);
@@ -1241,11 +1626,21 @@ impl Validator {
                         return None;
                     }
                     if x.si.len() != 6 {
-                        v.err(src, &x.span, it.clone(), format!("`{key}` needs 6 components, got {}", x.si.len()));
+                        v.err(
+                            src,
+                            &x.span,
+                            it.clone(),
+                            format!("`{key}` needs 6 components, got {}", x.si.len()),
+                        );
                         return None;
                     }
                     if x.si.iter().any(|&c| c < 0.0) {
-                        v.err(src, &x.span, it.clone(), format!("`{key}` components must not be negative"));
+                        v.err(
+                            src,
+                            &x.span,
+                            it.clone(),
+                            format!("`{key}` components must not be negative"),
+                        );
                     }
                     Some([x.si[0], x.si[1], x.si[2], x.si[3], x.si[4], x.si[5]])
                 };
@@ -1254,14 +1649,21 @@ impl Validator {
                 if fs.stiffness6.is_none() {
                     self.err(src, &kspan, it.clone(), "a `bushing` needs `stiffness6`");
                 }
-                Some(ForceKind::Bushing { i: i?, j: j?, stiffness: k?, damping: c })
+                Some(ForceKind::Bushing {
+                    i: i?,
+                    j: j?,
+                    stiffness: k?,
+                    damping: c,
+                })
             }
             "friction" => {
                 let joint = joint_of(self);
                 let torque = nonneg(self, "torque", &fs.torque, Dim::TORQUE);
                 let coefficient = nonneg(self, "coefficient", &fs.coefficient, Dim::NONE);
-                let normal_from =
-                    fs.normal_from.as_ref().and_then(|g| self.resolve(src, gears_n, &it, "`normal_from`", g));
+                let normal_from = fs
+                    .normal_from
+                    .as_ref()
+                    .and_then(|g| self.resolve(src, gears_n, &it, "`normal_from`", g));
                 if torque.is_none() && coefficient.is_none() {
                     self.err(
                         src,
@@ -1278,8 +1680,9 @@ impl Validator {
                         "`coefficient` needs `normal_from`, the gear pair whose load it scales",
                     );
                 }
-                let static_ratio =
-                    self.opt_quantity(src, &it, "static_ratio", &fs.static_ratio, Dim::NONE).unwrap_or(1.0);
+                let static_ratio = self
+                    .opt_quantity(src, &it, "static_ratio", &fs.static_ratio, Dim::NONE)
+                    .unwrap_or(1.0);
                 if static_ratio < 1.0 {
                     self.err(
                         src,
@@ -1292,9 +1695,21 @@ impl Validator {
                     .opt_quantity(src, &it, "smoothing", &fs.smoothing, Dim::ANGULAR_VELOCITY)
                     .unwrap_or(1.0 / 500.0);
                 if smoothing <= 0.0 {
-                    self.err(src, &fs.smoothing.as_ref().unwrap().span, it.clone(), "`smoothing` must be positive");
+                    self.err(
+                        src,
+                        &fs.smoothing.as_ref().unwrap().span,
+                        it.clone(),
+                        "`smoothing` must be positive",
+                    );
                 }
-                Some(ForceKind::Friction { joint: joint?, torque, coefficient, normal_from, static_ratio, smoothing })
+                Some(ForceKind::Friction {
+                    joint: joint?,
+                    torque,
+                    coefficient,
+                    normal_from,
+                    static_ratio,
+                    smoothing,
+                })
             }
             "road_load" => {
                 let (joint, i, axis) = if fs.joint.is_some() {
@@ -1304,7 +1719,12 @@ impl Validator {
                     let axis = match &fs.axis {
                         Some(a) => self.axis(src, &it, "axis", a),
                         None => {
-                            self.err(src, &kspan, it.clone(), "a `road_load` on a part needs an `axis`");
+                            self.err(
+                                src,
+                                &kspan,
+                                it.clone(),
+                                "a `road_load` on a part needs an `axis`",
+                            );
                             None
                         }
                     };
@@ -1313,19 +1733,32 @@ impl Validator {
                     }
                     (None, i, axis)
                 };
-                let need = |v: &mut Validator, key: &str, q: &Option<Quantity>, d: Dim| -> Option<f64> {
-                    if q.is_none() {
-                        v.err(src, &kspan, it.clone(), format!("a `road_load` needs `{key}`"));
-                    }
-                    nonneg(v, key, q, d)
-                };
+                let need =
+                    |v: &mut Validator, key: &str, q: &Option<Quantity>, d: Dim| -> Option<f64> {
+                        if q.is_none() {
+                            v.err(
+                                src,
+                                &kspan,
+                                it.clone(),
+                                format!("a `road_load` needs `{key}`"),
+                            );
+                        }
+                        nonneg(v, key, q, d)
+                    };
                 let coefficient = need(self, "coefficient", &fs.coefficient, Dim::NONE);
                 let mass = need(self, "mass", &fs.mass, Dim::MASS);
                 let radius = need(self, "radius", &fs.radius, Dim::LENGTH);
                 if fs.joint.is_some() && joint.is_none() {
                     return None;
                 }
-                Some(ForceKind::RoadLoad { joint, i, axis, coefficient: coefficient?, mass: mass?, radius: radius? })
+                Some(ForceKind::RoadLoad {
+                    joint,
+                    i,
+                    axis,
+                    coefficient: coefficient?,
+                    mass: mass?,
+                    radius: radius?,
+                })
             }
             other => {
                 let kinds = [
@@ -1337,12 +1770,17 @@ impl Validator {
                     "friction",
                     "road_load",
                 ];
-                let hint = did_you_mean(other, kinds).map(|c| format!("; did you mean `{c}`?")).unwrap_or_default();
+                let hint = did_you_mean(other, kinds)
+                    .map(|c| format!("; did you mean `{c}`?"))
+                    .unwrap_or_default();
                 self.err(
                     src,
                     &kspan,
                     it.clone(),
-                    format!("unknown force kind `{other}` (one of {}){hint}", kinds.join(", ")),
+                    format!(
+                        "unknown force kind `{other}` (one of {}){hint}",
+                        kinds.join(", ")
+                    ),
                 );
                 None
             }
@@ -1390,7 +1828,8 @@ pub fn sym3_eigenvalues(a: &Mat3) -> [f64; 3] {
             b[r][c] = (a[r][c] - if r == c { q } else { 0.0 }) / p;
         }
     }
-    let detb = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1]) - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
+    let detb = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1])
+        - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
         + b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]);
     let r = (detb / 2.0).clamp(-1.0, 1.0);
     let phi = r.acos() / 3.0;
@@ -1406,9 +1845,21 @@ fn axis_angle(k: [f64; 3], angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
     let v = 1.0 - c;
     [
-        [c + k[0] * k[0] * v, k[0] * k[1] * v - k[2] * s, k[0] * k[2] * v + k[1] * s],
-        [k[1] * k[0] * v + k[2] * s, c + k[1] * k[1] * v, k[1] * k[2] * v - k[0] * s],
-        [k[2] * k[0] * v - k[1] * s, k[2] * k[1] * v + k[0] * s, c + k[2] * k[2] * v],
+        [
+            c + k[0] * k[0] * v,
+            k[0] * k[1] * v - k[2] * s,
+            k[0] * k[2] * v + k[1] * s,
+        ],
+        [
+            k[1] * k[0] * v + k[2] * s,
+            c + k[1] * k[1] * v,
+            k[1] * k[2] * v - k[0] * s,
+        ],
+        [
+            k[2] * k[0] * v - k[1] * s,
+            k[2] * k[1] * v + k[0] * s,
+            c + k[2] * k[2] * v,
+        ],
     ]
 }
 

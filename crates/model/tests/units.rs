@@ -52,8 +52,14 @@ fn unknown_units_are_refused() {
             other => panic!("{text}: expected an unknown-unit error, got {other:?}"),
         }
     }
-    assert!(matches!(parse_quantity("mm"), Err(UnitError::NoNumber { .. })));
-    assert!(matches!(parse_quantity("1 N/(mm"), Err(UnitError::Malformed { .. })));
+    assert!(matches!(
+        parse_quantity("mm"),
+        Err(UnitError::NoNumber { .. })
+    ));
+    assert!(matches!(
+        parse_quantity("1 N/(mm"),
+        Err(UnitError::Malformed { .. })
+    ));
 }
 
 #[test]
@@ -61,11 +67,16 @@ fn dimensionally_wrong_units_are_refused() {
     // A length where a mass is meant; rpm where Hz is meant (the radian is
     // kept as a dimension so that the factor 2π cannot slip in); a force
     // where a torque is meant.
-    for (text, want) in
-        [("1 mm", Dim::MASS), ("1500 rpm", Dim::FREQUENCY), ("145 N", Dim::TORQUE), ("4.5 deg", Dim::NONE)]
-    {
+    for (text, want) in [
+        ("1 mm", Dim::MASS),
+        ("1500 rpm", Dim::FREQUENCY),
+        ("145 N", Dim::TORQUE),
+        ("4.5 deg", Dim::NONE),
+    ] {
         match parse_as(text, want) {
-            Err(UnitError::WrongDimension { expected, .. }) => assert_eq!(expected, want.describe()),
+            Err(UnitError::WrongDimension { expected, .. }) => {
+                assert_eq!(expected, want.describe())
+            }
             other => panic!("{text}: expected a dimension error, got {other:?}"),
         }
     }

@@ -21,17 +21,34 @@ struct Expect {
 fn expectation(path: &Path) -> Expect {
     let text = std::fs::read_to_string(path).unwrap();
     let first = text.lines().next().unwrap();
-    let spec = first.strip_prefix("# expect:").unwrap_or_else(|| panic!("{}: no `# expect:` line", path.display()));
+    let spec = first
+        .strip_prefix("# expect:")
+        .unwrap_or_else(|| panic!("{}: no `# expect:` line", path.display()));
     let (item, message) = spec.split_once('|').unwrap();
-    let line = text.lines().position(|l| l.contains("#<-")).map(|i| i + 1).unwrap_or(0);
-    Expect { item: item.trim().to_string(), message: message.trim().to_string(), line }
+    let line = text
+        .lines()
+        .position(|l| l.contains("#<-"))
+        .map(|i| i + 1)
+        .unwrap_or(0);
+    Expect {
+        item: item.trim().to_string(),
+        message: message.trim().to_string(),
+        line,
+    }
 }
 
 #[test]
 fn every_broken_file_is_refused_at_the_right_line_and_item() {
-    let mut files: Vec<_> = std::fs::read_dir(broken_dir()).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut files: Vec<_> = std::fs::read_dir(broken_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     files.sort();
-    assert!(files.len() >= 25, "the suite has one file per rule; found {}", files.len());
+    assert!(
+        files.len() >= 25,
+        "the suite has one file per rule; found {}",
+        files.len()
+    );
     let mut failures = Vec::new();
     for f in &files {
         let want = expectation(f);
@@ -44,7 +61,10 @@ fn every_broken_file_is_refused_at_the_right_line_and_item() {
         };
         let ds = err.diagnostics();
         let hit = ds.iter().any(|d| {
-            d.line == want.line && d.item.contains(&want.item) && d.message.contains(&want.message) && d.file == *f
+            d.line == want.line
+                && d.item.contains(&want.item)
+                && d.message.contains(&want.message)
+                && d.file == *f
         });
         if !hit {
             let got: Vec<String> = ds.iter().map(|d| d.to_string()).collect();
@@ -91,7 +111,10 @@ axis = [0, 0, 0]
     let lines: Vec<usize> = ds.iter().map(|d| d.line).collect();
     // mass (line 10), triangle inequality (11), unknown part (16), zero axis (18)
     for want in [10, 11, 16, 18] {
-        assert!(lines.contains(&want), "no diagnostic at line {want}: {ds:?}");
+        assert!(
+            lines.contains(&want),
+            "no diagnostic at line {want}: {ds:?}"
+        );
     }
     assert_eq!(ds.len(), 4, "{ds:#?}");
     std::fs::remove_dir_all(&dir).unwrap();
