@@ -1,0 +1,254 @@
+//! The evaluation kernel of one gear mesh for a multibody solver.
+
+use crate::contact::{dead_zone, hunt_crossley_factor, ContactLaw, ContactMemory, ContactState};
+use crate::contact_lines::{StiffnessCurve, StiffnessVariation};
+use crate::error::{require, GearError};
+use crate::iso6336::MeshStiffness;
+use crate::spatial::{HelixHand, MeshWrench, SpatialMesh};
+
+/// Mesh stiffness along the line of action.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MeshStiffnessModel {
+    /// k(θ1) from the contact lines (or their mean).
+    Curve(StiffnessCurve),
+    /// A constant k (N/m), e.g. a bevel/hypoid final drive (seed 000 eq. 4).
+    Constant(f64),
+}
+
+impl MeshStiffnessModel {
+    /// k (N/m) and dk/dφ1 (N/m/rad) at pinion angle φ1.
+    #[inline]
+    pub fn stiffness(&self, phi1: f64) -> (f64, f64) {
+        match self {
+            MeshStiffnessModel::Curve(c) => c.stiffness(phi1),
+            MeshStiffnessModel::Constant(k) => (*k, 0.0),
+        }
+    }
+}
+
+/// State of the two shafts that the kernel reads: pinion and wheel angles
+/// φ1, φ2 (rad) and speeds ω1, ω2 (rad/s), each positive in its own
+/// running sense (see [`SpatialMesh`]). The mesh is autonomous: k follows
+/// the pinion roll angle (seed 001 eq. 12), not time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MeshInput {
+    pub phi: [f64; 2],
+    pub omega: [f64; 2],
+}
+
+/// Everything one evaluation writes.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MeshOutput {
+    /// Line-of-action force F (N); > 0 on the drive flank.
+    pub force: f64,
+    /// Torques on pinion and wheel shafts about their positive axes,
+    /// T1 = −R1 F, T2 = R2 F (N·m).
+    pub torque: [f64; 2],
+    /// ∂T_i/∂φ_j (N·m/rad), row i, column j.
+    pub dtorque_dphi: [[f64; 2]; 2],
+    /// ∂T_i/∂ω_j (N·m·s/rad).
+    pub dtorque_domega: [[f64; 2]; 2],
+    /// Relative displacement x = R1 φ1 − R2 φ2 (m).
+    pub x: f64,
+    /// Its rate ẋ (m/s).
+    pub x_rate: f64,
+    /// Penetration p = |h(x)| beyond the backlash (m).
+    pub penetration: f64,
+    /// Its rate ṗ (m/s), > 0 while closing.
+    pub penetration_rate: f64,
+    /// Event function |x| − b (m): crosses zero at a lash edge.
+    pub lash_margin: f64,
+    /// Stiffness used, k(φ1) (N/m).
+    pub stiffness: f64,
+    /// Which flank carries load.
+    pub state: ContactState,
+    /// Forces and moments on both gears and their bearings, in the mesh's
+    /// spatial frame.
+    pub wrench: MeshWrench,
+}
+
+/// One gear mesh: radii, backlash, stiffness, contact law, and the spatial
+/// line-of-action geometry for bearing forces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GearMesh {
+    /// Lever arms R1, R2 of the line-of-action force (m); base radii for an
+    /// involute pair.
+    pub radius: [f64; 2],
+    /// Half the total backlash on the line of action, b (m).
+    pub half_backlash: f64,
+    /// Stiffness model.
+    pub stiffness: MeshStiffnessModel,
+    /// Contact law.
+    pub law: ContactLaw,
+    /// Calibrated Hunt–Crossley factor χ of `law.restitution`.
+    pub chi: f64,
+    /// Spatial geometry (bearing forces, 3-D wrench).
+    pub spatial: SpatialMesh,
+}
+
+impl GearMesh {
+    /// A cylindrical involute pair from its ISO stiffness: R = base radii,
+    /// backlash 2b = j_bn / cos β_b on the transverse line of action,
+    /// k(θ1) = c_γα b L/L̄ (or its mean). The spatial frame is mesh-local:
+    /// pinion centre at the origin, wheel centre on +x, pinion axis +z.
+    /// `roll_phase` is the mesh phase u0 at φ1 = 0 (mesh periods).
+    pub fn from_iso(
+        iso: &MeshStiffness,
+        pinion_teeth: u32,
+        variation: StiffnessVariation,
+        roll_phase: f64,
+        hand: HelixHand,
+        law: ContactLaw,
+    ) -> Result<Self, GearError> {
+        let curve = StiffnessCurve {
+            lines: iso.lines,
+            k_mean: iso.k_mean,
+            pinion_teeth,
+            phase: roll_phase,
+            variation,
+        };
+        let spatial = SpatialMesh::parallel_helical(
+            [0.0; 3],
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0],
+            [0.5 * iso.working_diameter[0], 0.5 * iso.working_diameter[1]],
+            iso.alpha_wt,
+            iso.beta_b,
+            hand,
+        );
+        Self::new(
+            iso.base_radius(),
+            iso.backlash_transverse,
+            MeshStiffnessModel::Curve(curve),
+            law,
+            spatial,
+        )
+    }
+
+    /// A constant-stiffness lash mesh given by contact radii (seed 000
+    /// eq. 4-5: k = k34 outside the lash δ34, 0 inside; x = r3 θ3 − r4 θ4),
+    /// e.g. a bevel or hypoid final drive. `lash` is the total backlash δ on
+    /// x (m). Bearing forces follow [`SpatialMesh::tangential`] unless the
+    /// caller replaces `spatial`.
+    pub fn lash_by_radii(
+        radius: [f64; 2],
+        stiffness: f64,
+        lash: f64,
+        law: ContactLaw,
+    ) -> Result<Self, GearError> {
+        require(stiffness > 0.0, "stiffness", stiffness, "must be positive")?;
+        Self::new(
+            radius,
+            0.5 * lash,
+            MeshStiffnessModel::Constant(stiffness),
+            law,
+            SpatialMesh::tangential(radius),
+        )
+    }
+
+    /// The general constructor.
+    pub fn new(
+        radius: [f64; 2],
+        half_backlash: f64,
+        stiffness: MeshStiffnessModel,
+        law: ContactLaw,
+        spatial: SpatialMesh,
+    ) -> Result<Self, GearError> {
+        require(radius[0] > 0.0, "radius[0]", radius[0], "must be positive")?;
+        require(radius[1] > 0.0, "radius[1]", radius[1], "must be positive")?;
+        require(
+            half_backlash >= 0.0,
+            "backlash",
+            half_backlash,
+            "must not be negative",
+        )?;
+        law.validate()?;
+        let chi = hunt_crossley_factor(law.restitution)?;
+        Ok(Self {
+            radius,
+            half_backlash,
+            stiffness,
+            law,
+            chi,
+            spatial,
+        })
+    }
+
+    /// Effective mass on the line of action of two free inertias J1, J2
+    /// (kg·m²): 1 / (R1²/J1 + R2²/J2) (kg).
+    pub fn effective_mass(&self, inertia: [f64; 2]) -> f64 {
+        let [r1, r2] = self.radius;
+        1.0 / (r1 * r1 / inertia[0] + r2 * r2 / inertia[1])
+    }
+
+    /// Evaluates force, torques, their Jacobians, contact state and bearing
+    /// wrench. No allocation; `out` is overwritten completely.
+    #[inline]
+    pub fn evaluate_into(&self, input: &MeshInput, memory: &ContactMemory, out: &mut MeshOutput) {
+        let [r1, r2] = self.radius;
+        let x = r1 * input.phi[0] - r2 * input.phi[1];
+        let xd = r1 * input.omega[0] - r2 * input.omega[1];
+        let (delta, ddelta_dx) = dead_zone(x, self.half_backlash);
+        let (k, dk_dphi1) = self.stiffness.stiffness(input.phi[0]);
+        let sign = if delta > 0.0 {
+            1.0
+        } else if delta < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        let p = sign * delta;
+        let pd = sign * xd * ddelta_dx;
+
+        let law = &self.law;
+        let vi = memory.impact_speed.max(law.reference_impact_speed);
+        let g = self.chi / vi;
+        let r = p / law.damping_ramp;
+        let (ramp, dramp_dp) = if r >= 1.0 {
+            (1.0, 0.0)
+        } else {
+            (
+                r * r * (3.0 - 2.0 * r),
+                6.0 * r * (1.0 - r) / law.damping_ramp,
+            )
+        };
+        let hc = 1.0 + g * pd;
+        let fm = k * p * hc + law.mesh_damping * pd * ramp;
+
+        let (force, state, df_dx, df_dxd, df_dk) = if sign != 0.0 && fm > 0.0 {
+            // F = sign·fm with p = sign·δ, ṗ = sign·ẋ: the signs cancel in
+            // the derivatives with respect to x and ẋ.
+            let dfm_dp = k * hc + law.mesh_damping * pd * dramp_dp;
+            let dfm_dpd = k * p * g + law.mesh_damping * ramp;
+            let state = if sign > 0.0 {
+                ContactState::Drive
+            } else {
+                ContactState::Coast
+            };
+            (sign * fm, state, dfm_dp, dfm_dpd, sign * p * hc)
+        } else {
+            (0.0, ContactState::Lash, 0.0, 0.0, 0.0)
+        };
+
+        let df_dphi = [df_dx * r1 + df_dk * dk_dphi1, -df_dx * r2];
+        let df_domega = [df_dxd * r1, -df_dxd * r2];
+        out.force = force;
+        out.torque = [-r1 * force, r2 * force];
+        out.dtorque_dphi = [
+            [-r1 * df_dphi[0], -r1 * df_dphi[1]],
+            [r2 * df_dphi[0], r2 * df_dphi[1]],
+        ];
+        out.dtorque_domega = [
+            [-r1 * df_domega[0], -r1 * df_domega[1]],
+            [r2 * df_domega[0], r2 * df_domega[1]],
+        ];
+        out.x = x;
+        out.x_rate = xd;
+        out.penetration = p;
+        out.penetration_rate = pd;
+        out.lash_margin = x.abs() - self.half_backlash;
+        out.stiffness = k;
+        out.state = state;
+        self.spatial.wrench_into(force, &mut out.wrench);
+    }
+}
