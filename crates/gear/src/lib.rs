@@ -32,6 +32,7 @@
 //! assert!((r.c_gamma_alpha - r.c_prime * (0.75 * r.eps_alpha + 0.25)).abs() < 1e-12);
 //! ```
 
+pub mod canonical;
 mod contact;
 mod contact_lines;
 mod error;
