@@ -1,0 +1,69 @@
+//! The one error type of the signal crate.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in `clonk_signal`, with the file, line,
+/// column, object path or argument that caused it.
+#[derive(Debug, thiserror::Error)]
+pub enum SignalError {
+    /// The operating system refused a file operation.
+    #[error("{}: cannot {action}: {source}", file.display())]
+    Io {
+        file: PathBuf,
+        action: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A text recording (CSV, UFF58) is malformed at a given place.
+    /// `line` and `column` are 1-based; `column` counts fields in CSV and
+    /// characters in fixed-width formats.
+    #[error("{}:{line}:{column}: {reason}", file.display())]
+    Parse {
+        file: PathBuf,
+        line: usize,
+        column: usize,
+        reason: String,
+    },
+    /// A binary recording (WAV) is malformed at a byte offset.
+    #[error("{}: byte {offset}: {reason}", file.display())]
+    Binary {
+        file: PathBuf,
+        offset: u64,
+        reason: String,
+    },
+    /// A file is not a readable HDF5 file (truncated, corrupt, wrong format).
+    #[error("{}: not a readable HDF5 file: {reason}", file.display())]
+    Hdf5File { file: PathBuf, reason: String },
+    /// An object inside an HDF5 file cannot be read or lacks something
+    /// the clonk schema requires.
+    #[error("{}: {object}: {reason}", file.display())]
+    Hdf5Object {
+        file: PathBuf,
+        object: String,
+        reason: String,
+    },
+    /// An HDF5 tree being built in memory is inconsistent (name clash,
+    /// shape not matching the data, missing object).
+    #[error("HDF5 tree: {path}: {reason}")]
+    Tree { path: String, reason: String },
+    /// A signal-processing call got arguments it cannot work with.
+    #[error("{function}: {reason}")]
+    InvalidInput {
+        function: &'static str,
+        reason: String,
+    },
+    /// A plot could not be drawn or saved.
+    #[error("{}: plot failed: {reason}", file.display())]
+    Plot { file: PathBuf, reason: String },
+}
+
+/// Short alias used throughout the crate.
+pub type Result<T> = std::result::Result<T, SignalError>;
+
+#[allow(dead_code)]
+pub(crate) fn invalid(function: &'static str, reason: impl Into<String>) -> SignalError {
+    SignalError::InvalidInput {
+        function,
+        reason: reason.into(),
+    }
+}

@@ -1,0 +1,407 @@
+//! The clonk HDF5 layer: round trip, the h5py leg, refusal of corrupt and
+//! truncated files, atomic writes.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use clonk_signal::h5::{Attr, Data, H5File, SCHEMA_VERSION};
+use clonk_signal::SignalError;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("clonk_signal_h5_{}_{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A file exercising the whole subset: nested groups, f64/i64/u32 1-D and
+/// 2-D, strings, attributes of every kind, awkward IEEE values.
+fn sample() -> H5File {
+    let mut f = H5File::new();
+    let n = 2000;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / 1000.0).collect();
+    let torque: Vec<f64> = t
+        .iter()
+        .map(|&t| 12.5 * (2.0 * std::f64::consts::PI * 7.0 * t).sin())
+        .collect();
+    f.add_f64("run/time", &t, &[n], "s", "sample times")
+        .unwrap();
+    f.add_f64(
+        "run/sensors/torque_shaft",
+        &torque,
+        &[n],
+        "N m",
+        "torque in the half shaft",
+    )
+    .unwrap();
+    // 3 x 4 row-major, with values that a lossy path would change.
+    let m = [
+        1.0,
+        -0.0,
+        f64::NAN,
+        f64::INFINITY,
+        f64::MIN_POSITIVE / 4.0,
+        f64::MAX,
+        -f64::MAX,
+        1e-300,
+        std::f64::consts::PI,
+        -std::f64::consts::E,
+        0.1,
+        1.0 / 3.0,
+    ];
+    f.add_f64(
+        "superelement/M_reduced",
+        &m,
+        &[3, 4],
+        "kg",
+        "reduced mass matrix (test values)",
+    )
+    .unwrap();
+    f.add_i64(
+        "events/step",
+        &[i64::MIN, -1, 0, 1, i64::MAX],
+        &[5],
+        "1",
+        "step index of each event",
+    )
+    .unwrap();
+    f.add_u32(
+        "modes/n",
+        &[0, 1, u32::MAX, 7, 8, 9],
+        &[2, 3],
+        "1",
+        "mode counts",
+    )
+    .unwrap();
+    f.add_strings(
+        "events/kind",
+        &["impact", "lash_open", "Drehmoment Nm·s", ""],
+        "event kinds",
+    )
+    .unwrap();
+    f.add_f64("run/empty", &[], &[0], "s", "no samples")
+        .unwrap();
+    f.set_attr("run", "integrator", Attr::Str("HHT-alpha".into()))
+        .unwrap();
+    f.set_attr("run", "alpha", Attr::F64(-0.05)).unwrap();
+    f.set_attr("run", "steps", Attr::I64(123_456)).unwrap();
+    f.set_attr("run/sensors/torque_shaft", "fs", Attr::F64(1000.0))
+        .unwrap();
+    f.set_attr("modes", "freqs_hint", Attr::F64s(vec![1.5, 2.5]))
+        .unwrap();
+    f.set_attr("modes", "ids", Attr::I64s(vec![3, 4])).unwrap();
+    f.set_attr("", "channels", Attr::Strs(vec!["a".into(), "bb".into()]))
+        .unwrap();
+    f
+}
+
+// Reference: identity. HDF5 stores f64 as H5T_IEEE_F64LE and the integers
+// as two's-complement little-endian, so a write/read cycle must return the
+// same bits (NaN, -0.0, subnormals, extremes included). Tolerance: none;
+// `Data`'s equality compares f64 by `to_bits`.
+#[test]
+fn round_trip_is_bit_exact() {
+    let dir = scratch("round_trip");
+    let path = dir.join("sample.h5");
+    let f = sample();
+    f.write(&path).unwrap();
+    let back = H5File::read(&path).unwrap();
+    assert_eq!(back, f);
+    let (m, shape) = back.f64("superelement/M_reduced").unwrap();
+    assert_eq!(shape, &[3, 4]);
+    assert_eq!(m[1].to_bits(), (-0.0f64).to_bits());
+    assert!(m[2].is_nan());
+    assert_eq!(m[4], f64::MIN_POSITIVE / 4.0);
+    assert_eq!(back.i64("events/step").unwrap().0[0], i64::MIN);
+    assert_eq!(back.u32("modes/n").unwrap().0[2], u32::MAX);
+    assert_eq!(back.strings("events/kind").unwrap()[2], "Drehmoment Nm·s");
+    assert_eq!(
+        back.attr("", "clonk_schema").unwrap().as_i64(),
+        Some(SCHEMA_VERSION)
+    );
+    assert_eq!(
+        back.dataset("run/sensors/torque_shaft").unwrap().unit(),
+        Some("N m")
+    );
+    // No temporary file is left beside the output.
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("sample.h5")]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn json_values(d: &Data) -> serde_json::Value {
+    match d {
+        Data::F64(v) => serde_json::json!(v
+            .iter()
+            .map(|x| if x.is_finite() {
+                serde_json::json!(x)
+            } else {
+                serde_json::Value::Null
+            })
+            .collect::<Vec<_>>()),
+        Data::I64(v) => serde_json::json!(v),
+        Data::U32(v) => serde_json::json!(v),
+        Data::Str(v) => serde_json::json!(v),
+    }
+}
+
+/// Is python3 with h5py here? CI installs it and sets CLONK_REQUIRE_H5PY=1,
+/// which turns a missing h5py into a failure instead of a skip.
+fn h5py_available() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import h5py"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !ok {
+        assert!(
+            std::env::var_os("CLONK_REQUIRE_H5PY").is_none(),
+            "CLONK_REQUIRE_H5PY is set but python3 with h5py is not available"
+        );
+        eprintln!("h5py leg SKIPPED: python3 with h5py not available (pip install h5py)");
+    }
+    ok
+}
+
+fn check_script() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/check_h5.py")
+}
+
+fn run_check(file: &Path, spec: &serde_json::Value, dir: &Path) -> (bool, String) {
+    let spec_path = dir.join("spec.json");
+    std::fs::write(&spec_path, serde_json::to_string_pretty(spec).unwrap()).unwrap();
+    let out = Command::new("python3")
+        .arg(check_script())
+        .arg(file)
+        .arg("--spec")
+        .arg(&spec_path)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.success(), text)
+}
+
+// Reference: an independent reader, h5py 3.x over the C libhdf5. The spec
+// lists every dataset of the sample with its dtype, shape, unit,
+// description and values (finite f64 compared exactly: JSON carries f64 by
+// shortest round-trip decimal, so rtol = 0 is attainable; non-finite
+// entries are written as null and skipped). A negative control with one
+// value changed by one ulp must make the script fail, so the leg can fail.
+#[test]
+fn h5py_reads_what_we_write() {
+    if !h5py_available() {
+        return;
+    }
+    let dir = scratch("h5py");
+    let path = dir.join("sample.h5");
+    let f = sample();
+    f.write(&path).unwrap();
+
+    let mut datasets = serde_json::Map::new();
+    fn walk(
+        g: &clonk_signal::h5::Group,
+        prefix: &str,
+        out: &mut serde_json::Map<String, serde_json::Value>,
+    ) {
+        for (name, d) in &g.datasets {
+            let dtype = match d.data {
+                Data::F64(_) => "f64",
+                Data::I64(_) => "i64",
+                Data::U32(_) => "u32",
+                Data::Str(_) => "string",
+            };
+            // Values: the finite prefix of an f64 dataset; all of the others.
+            let values = match &d.data {
+                Data::F64(v) => {
+                    serde_json::json!(v.iter().take_while(|x| x.is_finite()).collect::<Vec<_>>())
+                }
+                other => json_values(other),
+            };
+            out.insert(
+                format!("{prefix}{name}"),
+                serde_json::json!({
+                    "dtype": dtype, "shape": d.shape, "unit": d.unit().unwrap(),
+                    "description": d.description().unwrap(), "values": values,
+                }),
+            );
+        }
+        for (name, sub) in &g.groups {
+            walk(sub, &format!("{prefix}{name}/"), out);
+        }
+    }
+    walk(&f.root, "", &mut datasets);
+    assert_eq!(datasets.len(), 7);
+    datasets["run/sensors/torque_shaft"]["attrs"] = serde_json::json!({"fs": 1000.0});
+    let spec = serde_json::json!({
+        "root_attrs": {"clonk_schema": 1},
+        "groups": ["run", "run/sensors", "superelement", "events", "modes"],
+        "group_attrs": {"run": {"integrator": "HHT-alpha", "alpha": -0.05, "steps": 123456}},
+        "datasets": datasets,
+    });
+    let (ok, text) = run_check(&path, &spec, &dir);
+    println!("{text}");
+    assert!(ok, "h5py check failed:\n{text}");
+    assert!(text.contains("7 datasets checked"), "{text}");
+
+    // Negative control: one ulp off in the torque must be caught.
+    let mut bad = spec.clone();
+    let v = f.f64("run/sensors/torque_shaft").unwrap().0[3];
+    bad["datasets"]["run/sensors/torque_shaft"]["values"] = serde_json::json!([
+        0.0,
+        f.f64("run/sensors/torque_shaft").unwrap().0[1],
+        f.f64("run/sensors/torque_shaft").unwrap().0[2],
+        f64::from_bits(v.to_bits() + 1)
+    ]);
+    let (ok, text) = run_check(&path, &bad, &dir);
+    assert!(!ok, "a one-ulp difference went unnoticed:\n{text}");
+    assert!(text.contains("torque_shaft[3]"), "{text}");
+
+    // h5dump (Debian hdf5-tools), when present, must also parse the file.
+    if let Ok(out) = Command::new("h5dump")
+        .arg("-d")
+        .arg("/modes/n")
+        .arg(&path)
+        .output()
+    {
+        let s = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "h5dump failed: {s}");
+        assert!(s.contains("4294967295"), "{s}");
+    } else {
+        eprintln!("h5dump leg SKIPPED: h5dump not installed (apt-get install hdf5-tools)");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn small() -> H5File {
+    let mut f = H5File::new();
+    f.add_f64("run/time", &[0.0, 0.5, 1.0, 1.5], &[4], "s", "t")
+        .unwrap();
+    f.add_f64("run/k", &[1.0, 2.0, 3.0, 4.0], &[2, 2], "N/m", "stiffness")
+        .unwrap();
+    f.add_strings("run/names", &["a", "b"], "names").unwrap();
+    f.set_attr("run", "note", Attr::Str("x".into())).unwrap();
+    f
+}
+
+// Reference: the HDF5 format guarantees used here. Version-3 superblocks,
+// version-2 object headers and fletcher32-filtered chunks all carry
+// checksums, and the superblock records the end-of-file address. So every
+// single-byte change anywhere in the file, and every truncation, must be
+// refused (exhaustively, over all offsets of a small file): the count of
+// accepted corruptions must be exactly 0.
+#[test]
+fn corrupt_and_truncated_files_are_refused() {
+    let dir = scratch("corrupt");
+    let path = dir.join("small.h5");
+    small().write(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let mut accepted = Vec::new();
+    for i in 0..bytes.len() {
+        let mut b = bytes.clone();
+        b[i] ^= 0x20;
+        if H5File::from_bytes(b, &path).is_ok() {
+            accepted.push(i);
+        }
+    }
+    assert_eq!(accepted, Vec::<usize>::new(), "byte flips not detected");
+    let mut truncations_accepted = 0;
+    for n in 0..bytes.len() {
+        if H5File::from_bytes(bytes[..n].to_vec(), &path).is_ok() {
+            truncations_accepted += 1;
+        }
+    }
+    assert_eq!(truncations_accepted, 0);
+
+    // The messages name the file and what is wrong.
+    let cut = dir.join("cut.h5");
+    std::fs::write(&cut, &bytes[..bytes.len() - 100]).unwrap();
+    let e = H5File::read(&cut).unwrap_err().to_string();
+    assert!(
+        e.contains("cut.h5") && e.contains("truncated") && e.contains(&format!("{}", bytes.len())),
+        "{e}"
+    );
+
+    let empty = dir.join("empty.h5");
+    std::fs::write(&empty, b"").unwrap();
+    let e = H5File::read(&empty).unwrap_err().to_string();
+    assert!(
+        e.contains("empty.h5") && e.contains("no HDF5 signature"),
+        "{e}"
+    );
+
+    let csv = dir.join("not.h5");
+    std::fs::write(&csv, "time,torque\n0,1\n").unwrap();
+    assert!(matches!(
+        H5File::read(&csv),
+        Err(SignalError::Hdf5File { .. })
+    ));
+
+    // A flipped byte inside the data of /run/k: caught by fletcher32.
+    let k_bytes: Vec<u8> = 3.0f64.to_le_bytes().to_vec();
+    let at = bytes
+        .windows(8)
+        .position(|w| w == k_bytes.as_slice())
+        .unwrap();
+    let mut b = bytes.clone();
+    b[at] ^= 1;
+    let flipped = dir.join("flipped.h5");
+    std::fs::write(&flipped, &b).unwrap();
+    let e = H5File::read(&flipped).unwrap_err().to_string();
+    assert!(e.contains("flipped.h5") && e.contains("/run/k"), "{e}");
+
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+// Reference: the clonk schema rules (docs/hdf5-schema.md): a file without
+// clonk_schema, or with a newer version than this reader, is refused by
+// `read`; a tree with a dataset lacking its description is never written,
+// and the file already at the target path stays as it was.
+#[test]
+fn schema_rules_and_atomic_write() {
+    let dir = scratch("schema");
+    let path = dir.join("a.h5");
+    let mut f = small();
+    f.root.attrs.remove("clonk_schema");
+    f.to_bytes().unwrap_err();
+    let mut future = small();
+    future
+        .set_attr("", "clonk_schema", Attr::I64(SCHEMA_VERSION + 1))
+        .unwrap();
+    future.write(&path).unwrap();
+    let e = H5File::read(&path).unwrap_err().to_string();
+    assert!(e.contains("clonk_schema 2"), "{e}");
+    H5File::read_unchecked(&path).unwrap();
+
+    let good = small();
+    good.write(&path).unwrap();
+    let before = std::fs::read(&path).unwrap();
+    let mut bad = small();
+    bad.root
+        .groups
+        .get_mut("run")
+        .unwrap()
+        .datasets
+        .get_mut("time")
+        .unwrap()
+        .attrs
+        .remove("description");
+    let e = bad.write(&path).unwrap_err().to_string();
+    assert!(e.contains("/run/time") && e.contains("description"), "{e}");
+    assert_eq!(std::fs::read(&path).unwrap(), before);
+
+    // Shape and data must agree; rank 3 is outside the subset.
+    let mut g = H5File::new();
+    assert!(g.add_f64("x", &[1.0, 2.0, 3.0], &[2, 2], "1", "x").is_err());
+    assert!(g.add_f64("y", &[1.0; 8], &[2, 2, 2], "1", "y").is_err());
+    // Writing into a directory that does not exist names the file.
+    let e = good
+        .write(&dir.join("missing/b.h5"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
