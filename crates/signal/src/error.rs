@@ -60,7 +60,6 @@ pub enum SignalError {
 /// Short alias used throughout the crate.
 pub type Result<T> = std::result::Result<T, SignalError>;
 
-#[allow(dead_code)]
 pub(crate) fn invalid(function: &'static str, reason: impl Into<String>) -> SignalError {
     SignalError::InvalidInput {
         function,

@@ -22,7 +22,10 @@
 //! Torrence & Compo (1998) BAMS 79(1) for the Morlet transform; Fyfe &
 //! Munck (1997) MSSP 11(2) for computed order tracking.
 
+pub mod cwt;
 pub mod error;
 pub mod h5;
+pub mod order;
+pub mod spectrum;
 
 pub use error::{Result, SignalError};
