@@ -26,6 +26,7 @@ pub mod cwt;
 pub mod error;
 pub mod h5;
 pub mod order;
+pub mod recording;
 pub mod spectrum;
 
 pub use error::{Result, SignalError};
