@@ -26,6 +26,7 @@ pub mod cwt;
 pub mod error;
 pub mod h5;
 pub mod order;
+pub mod plot;
 pub mod recording;
 pub mod spectrum;
 

@@ -1,0 +1,387 @@
+//! PNG plots of time histories and spectra with `plotters`.
+//!
+//! Text is drawn by `ab_glyph` with DejaVu Sans embedded in the binary (the
+//! `dejavu` crate), so plots render the same on a machine without system
+//! fonts or fontconfig. The PNG is drawn to a temporary file beside the
+//! target and renamed into place.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::prelude::*;
+
+use crate::error::{Result, SignalError};
+use crate::recording::Recording;
+
+const FONT: &str = "sans-serif";
+
+/// Colours of successive series (Okabe–Ito, distinguishable in colour-blind
+/// vision).
+const COLOURS: [RGBColor; 7] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 0, 0),
+];
+
+fn register_font() -> std::result::Result<(), String> {
+    static DONE: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular())
+            .map_err(|_| "embedded DejaVu Sans font rejected".to_string())?;
+        plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold())
+            .map_err(|_| "embedded DejaVu Sans Bold font rejected".to_string())
+    })
+    .clone()
+}
+
+/// One line of a plot.
+#[derive(Debug, Clone, Copy)]
+pub struct Series<'a> {
+    pub label: &'a str,
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+}
+
+/// Axes and size of a plot. Labels should carry units, e.g. `"time [s]"`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotSpec {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub log_x: bool,
+    pub log_y: bool,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl PlotSpec {
+    /// Linear axes, 1200 × 700 pixels.
+    pub fn new(title: &str, x_label: &str, y_label: &str) -> Self {
+        Self {
+            title: title.to_string(),
+            x_label: x_label.to_string(),
+            y_label: y_label.to_string(),
+            log_x: false,
+            log_y: false,
+            width: 1200,
+            height: 700,
+        }
+    }
+}
+
+fn plot_err(file: &Path, reason: impl std::fmt::Display) -> SignalError {
+    SignalError::Plot {
+        file: file.to_path_buf(),
+        reason: reason.to_string(),
+    }
+}
+
+/// Axis range over finite values (positive ones on a log axis), padded by
+/// 5 % on linear axes.
+fn range(values: impl Iterator<Item = f64>, log: bool) -> Option<(f64, f64)> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite() && (!log || *v > 0.0))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if lo > hi {
+        return None;
+    }
+    if log {
+        let (lo, hi) = if hi / lo < 10.0 {
+            (lo / 2.0, hi * 2.0)
+        } else {
+            (lo, hi)
+        };
+        return Some((lo, hi));
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1.0)
+    };
+    Some((lo - pad, hi + pad))
+}
+
+fn temp_png(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "plot".into());
+    let dir = path.parent().unwrap_or_else(|| Path::new("."));
+    dir.join(format!(".{name}.tmp{}.png", std::process::id()))
+}
+
+fn finish(tmp: &Path, path: &Path, drawn: std::result::Result<(), String>) -> Result<()> {
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(tmp);
+        return Err(plot_err(path, e));
+    }
+    std::fs::rename(tmp, path).map_err(|source| SignalError::Io {
+        file: path.to_path_buf(),
+        action: "rename the plot into place",
+        source,
+    })
+}
+
+/// Tick label: up to four significant digits, no trailing zeros,
+/// exponent form outside [1e-3, 1e5).
+fn tick(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        return "0".into();
+    }
+    let trim = |s: String| {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    };
+    if (1e-3..1e5).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        trim(format!("{v:.decimals$}"))
+    } else {
+        let s = format!("{v:.2e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        format!("{}e{e}", trim(m.to_string()))
+    }
+}
+
+/// Reduce a dense series to its min/max envelope over about two buckets
+/// per pixel column, in index order (samples are ordered in x), so that
+/// thousands of samples per pixel draw as a solid band and not as broken
+/// sub-pixel segments.
+fn envelope(points: Vec<(f64, f64)>, columns: usize) -> Vec<(f64, f64)> {
+    let buckets = 2 * columns.max(1);
+    if points.len() <= 2 * buckets {
+        return points;
+    }
+    let per = points.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(2 * buckets + 2);
+    for chunk in points.chunks(per) {
+        let (mut lo, mut hi) = (chunk[0], chunk[0]);
+        let (mut ilo, mut ihi) = (0, 0);
+        for (i, p) in chunk.iter().enumerate() {
+            if p.1 < lo.1 {
+                lo = *p;
+                ilo = i;
+            }
+            if p.1 > hi.1 {
+                hi = *p;
+                ihi = i;
+            }
+        }
+        if ilo <= ihi {
+            out.push(lo);
+            out.push(hi);
+        } else {
+            out.push(hi);
+            out.push(lo);
+        }
+    }
+    out
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+#[allow(clippy::too_many_arguments)]
+fn draw_chart<X, Y>(
+    area: &Area<'_>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    x_spec: X,
+    y_spec: Y,
+    series: &[Series<'_>],
+    keep: impl Fn(f64, f64) -> bool,
+    caption_size: u32,
+) -> std::result::Result<(), String>
+where
+    X: AsRangedCoord<Value = f64>,
+    Y: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+    Y::CoordDescType: ValueFormatter<f64>,
+{
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, caption_size))
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x_spec, y_spec)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style((FONT, 15))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .axis_desc_style((FONT, 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let columns = area.dim_in_pixel().0 as usize;
+    for (i, s) in series.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        let points: Vec<(f64, f64)> =
+            s.x.iter()
+                .zip(s.y)
+                .map(|(&x, &y)| (x, y))
+                .filter(|&(x, y)| keep(x, y))
+                .collect();
+        // Thick strokes are polygons with mitred joins, which spike on the
+        // zig-zag of an envelope: dense series are drawn one pixel wide.
+        let dense = points.len() > 4 * columns;
+        let points = envelope(points, columns);
+        let width = if dense { 1 } else { 2 };
+        chart
+            .draw_series(LineSeries::new(points, colour.stroke_width(width)))
+            .map_err(|e| e.to_string())?
+            .label(s.label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+            });
+    }
+    if series.iter().any(|s| !s.label.is_empty()) {
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 15))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+fn draw_any(
+    area: &Area<'_>,
+    spec: &PlotSpec,
+    series: &[Series<'_>],
+    caption_size: u32,
+) -> std::result::Result<(), String> {
+    for s in series {
+        if s.x.len() != s.y.len() {
+            return Err(format!(
+                "series {:?}: {} x values, {} y values",
+                s.label,
+                s.x.len(),
+                s.y.len()
+            ));
+        }
+    }
+    let keep = |x: f64, y: f64| {
+        x.is_finite() && y.is_finite() && (!spec.log_x || x > 0.0) && (!spec.log_y || y > 0.0)
+    };
+    let xs = series.iter().flat_map(|s| {
+        s.x.iter()
+            .zip(s.y)
+            .filter(|(&x, &y)| keep(x, y))
+            .map(|(&x, _)| x)
+    });
+    let (x0, x1) = range(xs, spec.log_x).ok_or("no finite points to plot")?;
+    let ys = series.iter().flat_map(|s| {
+        s.x.iter()
+            .zip(s.y)
+            .filter(|(&x, &y)| keep(x, y))
+            .map(|(_, &y)| y)
+    });
+    let (y0, y1) = range(ys, spec.log_y).ok_or("no finite points to plot")?;
+    let (t, xl, yl) = (&spec.title, &spec.x_label, &spec.y_label);
+    match (spec.log_x, spec.log_y) {
+        (false, false) => draw_chart(area, t, xl, yl, x0..x1, y0..y1, series, keep, caption_size),
+        (true, false) => draw_chart(
+            area,
+            t,
+            xl,
+            yl,
+            (x0..x1).log_scale(),
+            y0..y1,
+            series,
+            keep,
+            caption_size,
+        ),
+        (false, true) => draw_chart(
+            area,
+            t,
+            xl,
+            yl,
+            x0..x1,
+            (y0..y1).log_scale(),
+            series,
+            keep,
+            caption_size,
+        ),
+        (true, true) => draw_chart(
+            area,
+            t,
+            xl,
+            yl,
+            (x0..x1).log_scale(),
+            (y0..y1).log_scale(),
+            series,
+            keep,
+            caption_size,
+        ),
+    }
+}
+
+/// Draw several series on one pair of axes into the PNG at `path`.
+pub fn line_plot_png(path: &Path, spec: &PlotSpec, series: &[Series<'_>]) -> Result<()> {
+    register_font().map_err(|e| plot_err(path, e))?;
+    if series.is_empty() {
+        return Err(plot_err(path, "nothing to plot"));
+    }
+    let tmp = temp_png(path);
+    let drawn = (|| {
+        let root = BitMapBackend::new(&tmp, (spec.width, spec.height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        draw_any(&root, spec, series, 24)?;
+        root.present().map_err(|e| e.to_string())
+    })();
+    finish(&tmp, path, drawn)
+}
+
+/// Time histories of the named channels of a recording, one panel per
+/// channel stacked vertically, each with its own unit on the y axis.
+pub fn time_history_png(
+    path: &Path,
+    rec: &Recording,
+    channels: &[&str],
+    title: &str,
+) -> Result<()> {
+    register_font().map_err(|e| plot_err(path, e))?;
+    if channels.is_empty() {
+        return Err(plot_err(path, "no channels to plot"));
+    }
+    let chans = channels
+        .iter()
+        .map(|&n| rec.channel(n))
+        .collect::<Result<Vec<_>>>()?;
+    let tmp = temp_png(path);
+    let height = (260 * chans.len() as u32).max(400) + 40;
+    let drawn = (|| {
+        let root = BitMapBackend::new(&tmp, (1200, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let root = root.titled(title, (FONT, 24)).map_err(|e| e.to_string())?;
+        let panels = root.split_evenly((chans.len(), 1));
+        for (panel, c) in panels.iter().zip(&chans) {
+            let spec = PlotSpec::new(&c.name, "time [s]", &format!("{} [{}]", c.name, c.unit));
+            let s = Series {
+                label: "",
+                x: &rec.time,
+                y: &c.values,
+            };
+            draw_any(panel, &spec, &[s], 18)?;
+        }
+        root.present().map_err(|e| e.to_string())
+    })();
+    finish(&tmp, path, drawn)
+}

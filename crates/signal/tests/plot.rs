@@ -1,0 +1,168 @@
+//! PNG plots render, with text, without system fonts.
+
+use std::path::{Path, PathBuf};
+
+use clonk_signal::plot::{line_plot_png, time_history_png, PlotSpec, Series};
+use clonk_signal::recording::{CsvOptions, Recording};
+use clonk_signal::spectrum::{welch_psd, WelchConfig};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("clonk_signal_plot_{}_{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Decode an RGB(A) PNG: (width, height, pixels as RGB triples).
+fn decode(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
+    let dec = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let step = info.color_type.samples();
+    let px = buf[..info.buffer_size()]
+        .chunks(step)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    (info.width, info.height, px)
+}
+
+/// Count of near-black pixels (text, axes, legend frame) in rows y0..y1.
+fn dark(px: &[[u8; 3]], width: u32, y0: u32, y1: u32) -> usize {
+    (y0..y1)
+        .flat_map(|y| (0..width).map(move |x| (y * width + x) as usize))
+        .filter(|&i| px[i].iter().all(|&c| c < 90))
+        .count()
+}
+
+// Reference: the PNG specification (ISO/IEC 15948, IHDR carries width and
+// height) and the layout of the plot: the title band (top 40 px) holds
+// nothing but the caption, so dark pixels there are glyphs from the
+// embedded font — a plot without a usable font would have none (the
+// caption is the only thing drawn there). The series colour (Okabe–Ito
+// blue 0,114,178) must appear in the plot area. Counts are thresholds,
+// not exact values: at least 200 dark pixels (a 24 px caption of 30
+// characters has thousands) and 500 blue ones.
+#[test]
+fn spectrum_plot_with_log_frequency_has_text_and_lines() {
+    let dir = scratch("psd");
+    let fs = 1000.0;
+    let x: Vec<f64> = (0..8192)
+        .map(|i| {
+            let t = i as f64 / fs;
+            (2.0 * std::f64::consts::PI * 50.0 * t).sin()
+                + 0.1 * (2.0 * std::f64::consts::PI * 210.0 * t).sin()
+        })
+        .collect();
+    let psd = welch_psd(&x, fs, &WelchConfig::hann(1024)).unwrap();
+    let mut spec = PlotSpec::new(
+        "Welch PSD of a two-tone test signal",
+        "frequency [Hz]",
+        "PSD [N² m²/Hz]",
+    );
+    spec.log_x = true;
+    spec.log_y = true;
+    let path = dir.join("psd.png");
+    line_plot_png(
+        &path,
+        &spec,
+        &[Series {
+            label: "torque",
+            x: &psd.freq,
+            y: &psd.psd,
+        }],
+    )
+    .unwrap();
+    let (w, h, px) = decode(&path);
+    assert_eq!((w, h), (1200, 700));
+    let title = dark(&px, w, 0, 40);
+    let blue = px.iter().filter(|p| **p == [0, 114, 178]).count();
+    println!("title dark pixels {title}, series pixels {blue}");
+    assert!(title > 200, "no caption glyphs: {title}");
+    assert!(blue > 500, "no series drawn: {blue}");
+    // Nothing to plot is an error naming the file, not a panic.
+    let e = line_plot_png(
+        &dir.join("empty.png"),
+        &spec,
+        &[Series {
+            label: "x",
+            x: &[0.0],
+            y: &[-1.0],
+        }],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("empty.png") && e.contains("no finite points"),
+        "{e}"
+    );
+    assert!(!dir.join("empty.png").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+// Reference: as above, for the stacked time-history plot: one panel per
+// channel (height 260 px per panel + 40 px title), each panel drawing its
+// series in the first colour.
+#[test]
+fn time_history_panels() {
+    let dir = scratch("th");
+    let text: String = std::iter::once("time_s,torque_Nm,speed [rpm]\n".to_string())
+        .chain((0..500).map(|i| {
+            let t = i as f64 * 1e-3;
+            format!(
+                "{t},{},{}\n",
+                (40.0 * t).sin() * 100.0,
+                1500.0 + 300.0 * (7.0 * t).cos()
+            )
+        }))
+        .collect();
+    let rec = Recording::from_csv_str(&text, Path::new("th.csv"), &CsvOptions::default()).unwrap();
+    let path = dir.join("th.png");
+    time_history_png(&path, &rec, &["torque", "speed"], "Bench run").unwrap();
+    let (w, h, px) = decode(&path);
+    assert_eq!((w, h), (1200, 2 * 260 + 40));
+    let blue_top = (0..h / 2)
+        .flat_map(|y| (0..w).map(move |x| (y * w + x) as usize))
+        .filter(|&i| px[i] == [0, 114, 178])
+        .count();
+    let blue_bottom = (h / 2..h)
+        .flat_map(|y| (0..w).map(move |x| (y * w + x) as usize))
+        .filter(|&i| px[i] == [0, 114, 178])
+        .count();
+    assert!(
+        blue_top > 300 && blue_bottom > 300,
+        "{blue_top} {blue_bottom}"
+    );
+    assert!(dark(&px, w, 0, 36) > 100);
+    // Regression (mitre spikes): a dense zig-zag of 60 000 samples drawn
+    // with thick strokes spiked far outside its panel. The series must stay
+    // inside the plot area: no series pixel in the title band.
+    let dense: String = std::iter::once("time_s,x_N\n".to_string())
+        .chain((0..60_000).map(|i| {
+            format!(
+                "{},{}\n",
+                i as f64 * 1e-4,
+                if i % 3 == 0 {
+                    1.0
+                } else {
+                    -1.0 + (i % 7) as f64 * 0.01
+                }
+            )
+        }))
+        .collect();
+    let rec_dense =
+        Recording::from_csv_str(&dense, Path::new("dense.csv"), &CsvOptions::default()).unwrap();
+    let path_dense = dir.join("dense.png");
+    time_history_png(&path_dense, &rec_dense, &["x"], "Dense").unwrap();
+    let (w, _, px) = decode(&path_dense);
+    let leaked = (0..60)
+        .flat_map(|y| (0..w).map(move |x| (y * w + x) as usize))
+        .filter(|&i| px[i] == [0, 114, 178])
+        .count();
+    assert_eq!(leaked, 0, "series pixels above the plot area");
+    let e = time_history_png(&path, &rec, &["nope"], "x")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no channel \"nope\""), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
