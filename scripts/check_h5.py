@@ -5,6 +5,8 @@ Usage:
     check_h5.py FILE [--spec SPEC.json] [--quiet]
 
 Always checked (the clonk convention, docs/hdf5-schema.md):
+  * for the kind named by the root attribute ``clonk_file``, the required
+    members exist and their shapes agree;
   * the root attribute ``clonk_schema`` is an integer >= 1;
   * every dataset has string attributes ``unit`` and ``description``,
     the description not empty;
@@ -74,6 +76,65 @@ def same(expected, actual, rtol):
     return abs(a - e) <= rtol * abs(e) if rtol > 0 else a == e
 
 
+def check_kind(f):
+    """Required members and shape agreement for the kind named by the root
+    attribute clonk_file (docs/hdf5-schema.md, "Checking a file")."""
+    kind = text(f.attrs.get("clonk_file"))
+    if kind is None:
+        return []
+    out = []
+
+    def shape(path):
+        obj = f.get(path)
+        if not isinstance(obj, h5py.Dataset):
+            out.append(f"/{path}: required for a {kind} file, missing")
+            return None
+        return list(obj.shape)
+
+    def expect(path, got, want):
+        if got is not None and None not in want and got != want:
+            out.append(f"/{path}: shape {got}, the schema needs {want}")
+
+    if kind == "run":
+        t = shape("run/time")
+        n = t[0] if t else None
+        sensors = f.get("run/sensors")
+        if not isinstance(sensors, h5py.Group):
+            out.append("/run/sensors: required for a run file, missing")
+        else:
+            for name in sensors:
+                expect(f"run/sensors/{name}", shape(f"run/sensors/{name}"), [n])
+        events = f.get("run/events")
+        if isinstance(events, h5py.Group):
+            e = shape("run/events/time")
+            for name in events:
+                expect(f"run/events/{name}", shape(f"run/events/{name}"), [e[0] if e else None])
+    elif kind == "modes":
+        fr = shape("modes/frequency")
+        m = fr[0] if fr else None
+        n = f["modes/n"][0] if shape("modes/n") else None
+        if shape("modes/m") and m is not None and f["modes/m"][0] != m:
+            out.append(f"/modes/m: {f['modes/m'][0]}, but {m} frequencies")
+        expect("modes/shapes", shape("modes/shapes"), [None if n is None else int(n), m])
+        expect("modes/kind", shape("modes/kind"), [m])
+    elif kind == "superelement":
+        d = shape("superelement/dof_names")
+        r = d[0] if d else None
+        expect("superelement/M", shape("superelement/M"), [r, r])
+        expect("superelement/K", shape("superelement/K"), [r, r])
+        expect("superelement/invariants/mass", shape("superelement/invariants/mass"), [1])
+    elif kind == "sweep":
+        st = shape("sweep/status")
+        c = st[0] if st else None
+        pn = shape("sweep/parameters/names")
+        kn = shape("sweep/metrics/names")
+        expect("sweep/parameters/values", shape("sweep/parameters/values"), [c, pn[0] if pn else None])
+        expect("sweep/metrics/values", shape("sweep/metrics/values"), [c, kn[0] if kn else None])
+    else:
+        out.append(f"/: clonk_file {kind!r} is not run, modes, superelement or sweep")
+    return out
+
+
 def check(path, spec):
     failures = []
     with h5py.File(path, "r") as f:
@@ -95,6 +156,8 @@ def check(path, spec):
                 ds[()]
             except Exception as exc:  # libhdf5 reports checksum errors here
                 failures.append(f"/{name}: unreadable: {exc}")
+
+        failures.extend(check_kind(f))
 
         for key, expected in spec.get("root_attrs", {}).items():
             actual = text(f.attrs.get(key))

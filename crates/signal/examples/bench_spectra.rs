@@ -31,7 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &format!("{}", input.display()),
     )?;
 
-    let mut file = H5File::new();
+    let mut file = H5File::of_kind(clonk_signal::h5::FileKind::Run);
     rec.add_to_h5(&mut file, "run")?;
     let mut spectra = Vec::new();
     for c in &rec.channels {

@@ -51,6 +51,37 @@ pub const UNIT_DIMENSIONLESS: &str = "1";
 /// Unit string of labels, names and indices (not a physical quantity).
 pub const UNIT_NONE: &str = "-";
 
+/// Name of the root attribute naming the kind of file.
+pub const KIND_ATTR: &str = "clonk_file";
+
+/// The kinds of clonk file (docs/hdf5-schema.md), named by the root
+/// attribute `clonk_file`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileKind {
+    Run,
+    Modes,
+    Superelement,
+    Sweep,
+}
+
+impl FileKind {
+    /// The value of `clonk_file`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FileKind::Run => "run",
+            FileKind::Modes => "modes",
+            FileKind::Superelement => "superelement",
+            FileKind::Sweep => "sweep",
+        }
+    }
+
+    fn parse(s: &str) -> Option<Self> {
+        [Self::Run, Self::Modes, Self::Superelement, Self::Sweep]
+            .into_iter()
+            .find(|k| k.as_str() == s)
+    }
+}
+
 /// Elements per chunk of a numeric dataset (64 Ki elements, 512 KiB of f64).
 const CHUNK_ELEMENTS: usize = 65_536;
 
@@ -203,6 +234,125 @@ impl H5File {
         root.attrs
             .insert(SCHEMA_ATTR.to_string(), Attr::I64(SCHEMA_VERSION));
         Self { root }
+    }
+
+    /// An empty file of the given kind: `clonk_schema`, `clonk_file` and
+    /// `clonk_version` set at the root.
+    pub fn of_kind(kind: FileKind) -> Self {
+        let mut f = Self::new();
+        f.root
+            .attrs
+            .insert(KIND_ATTR.to_string(), Attr::Str(kind.as_str().to_string()));
+        f.root.attrs.insert(
+            "clonk_version".to_string(),
+            Attr::Str(env!("CARGO_PKG_VERSION").to_string()),
+        );
+        f
+    }
+
+    /// The kind named by the root attribute `clonk_file`.
+    pub fn kind(&self) -> Result<FileKind> {
+        let s = self
+            .root
+            .attrs
+            .get(KIND_ATTR)
+            .and_then(Attr::as_str)
+            .ok_or_else(|| tree_err("/", "root attribute clonk_file missing"))?;
+        FileKind::parse(s).ok_or_else(|| {
+            tree_err(
+                "/",
+                format!("clonk_file {s:?} is not run, modes, superelement or sweep"),
+            )
+        })
+    }
+
+    /// Check the members the schema requires for the file's kind and that
+    /// their shapes agree with each other.
+    pub fn check_kind(&self) -> Result<()> {
+        let len = |p: &str| -> Result<usize> { Ok(self.dataset(p)?.shape[0]) };
+        let shape = |p: &str| -> Result<Vec<usize>> { Ok(self.dataset(p)?.shape.clone()) };
+        let expect = |p: &str, got: Vec<usize>, want: Vec<usize>| -> Result<()> {
+            if got == want {
+                Ok(())
+            } else {
+                Err(tree_err(
+                    p,
+                    format!("shape {got:?}, the schema needs {want:?}"),
+                ))
+            }
+        };
+        match self.kind()? {
+            FileKind::Run => {
+                let n = len("run/time")?;
+                for name in self.group("run/sensors")?.datasets.keys() {
+                    let p = format!("run/sensors/{name}");
+                    expect(&p, shape(&p)?, vec![n])?;
+                }
+                if let Ok(g) = self.group("run/events") {
+                    let e = len("run/events/time")?;
+                    for name in g.datasets.keys() {
+                        let p = format!("run/events/{name}");
+                        expect(&p, shape(&p)?, vec![e])?;
+                    }
+                }
+            }
+            FileKind::Modes => {
+                let m = len("modes/frequency")?;
+                let rows = shape("modes/shapes")?;
+                let (n, _) = self.u32("modes/n")?;
+                let (mm, _) = self.u32("modes/m")?;
+                expect("modes/n", vec![n.len()], vec![1])?;
+                expect("modes/m", vec![mm[0] as usize], vec![m])?;
+                expect("modes/shapes", rows, vec![n[0] as usize, m])?;
+                expect("modes/kind", shape("modes/kind")?, vec![m])?;
+            }
+            FileKind::Superelement => {
+                let r = len("superelement/dof_names")?;
+                expect("superelement/M", shape("superelement/M")?, vec![r, r])?;
+                expect("superelement/K", shape("superelement/K")?, vec![r, r])?;
+                expect(
+                    "superelement/invariants/mass",
+                    shape("superelement/invariants/mass")?,
+                    vec![1],
+                )?;
+            }
+            FileKind::Sweep => {
+                let c = len("sweep/status")?;
+                let p = len("sweep/parameters/names")?;
+                let k = len("sweep/metrics/names")?;
+                expect(
+                    "sweep/parameters/values",
+                    shape("sweep/parameters/values")?,
+                    vec![c, p],
+                )?;
+                expect(
+                    "sweep/metrics/values",
+                    shape("sweep/metrics/values")?,
+                    vec![c, k],
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Read a clonk file that must be of `kind` and satisfy
+    /// [`H5File::check_kind`].
+    pub fn read_kind(path: &Path, kind: FileKind) -> Result<Self> {
+        let f = Self::read(path)?;
+        let file_err = |reason: String| SignalError::Hdf5File {
+            file: path.to_path_buf(),
+            reason,
+        };
+        let got = f.kind().map_err(|e| file_err(e.to_string()))?;
+        if got != kind {
+            return Err(file_err(format!(
+                "a {} file, expected a {} file",
+                got.as_str(),
+                kind.as_str()
+            )));
+        }
+        f.check_kind().map_err(|e| file_err(e.to_string()))?;
+        Ok(f)
     }
 
     /// The group at `path`, created with its parents if missing.

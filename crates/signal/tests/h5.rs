@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use clonk_signal::h5::{Attr, Data, H5File, SCHEMA_VERSION};
+use clonk_signal::h5::{Attr, Data, FileKind, H5File, SCHEMA_VERSION};
 use clonk_signal::SignalError;
 
 fn scratch(name: &str) -> PathBuf {
@@ -403,5 +403,199 @@ fn schema_rules_and_atomic_write() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("missing"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// One small file of each kind, as docs/hdf5-schema.md lays them out.
+fn kinds() -> Vec<(FileKind, H5File)> {
+    let mut run = H5File::of_kind(FileKind::Run);
+    run.add_f64("run/time", &[0.0, 0.1, 0.2], &[3], "s", "output instants")
+        .unwrap();
+    run.add_f64(
+        "run/sensors/shaft_torque",
+        &[1.0, 2.0, 3.0],
+        &[3],
+        "N m",
+        "half-shaft torque",
+    )
+    .unwrap();
+    run.add_f64("run/events/time", &[0.15], &[1], "s", "event instants")
+        .unwrap();
+    run.add_strings("run/events/kind", &["impact"], "event kinds")
+        .unwrap();
+    run.add_i64("run/statistics/steps", &[42], &[1], "1", "accepted steps")
+        .unwrap();
+
+    let mut modes = H5File::of_kind(FileKind::Modes);
+    modes
+        .add_u32("modes/n", &[4], &[1], "1", "degrees of freedom")
+        .unwrap();
+    modes.add_u32("modes/m", &[2], &[1], "1", "modes").unwrap();
+    modes
+        .add_f64(
+            "modes/frequency",
+            &[0.0, 812.5],
+            &[2],
+            "Hz",
+            "natural frequencies",
+        )
+        .unwrap();
+    modes
+        .add_strings("modes/kind", &["rigid", "elastic"], "mode kinds")
+        .unwrap();
+    modes
+        .add_f64(
+            "modes/shapes",
+            &[0.5; 8],
+            &[4, 2],
+            "mixed",
+            "mass-normalised shapes",
+        )
+        .unwrap();
+
+    let mut se = H5File::of_kind(FileKind::Superelement);
+    se.add_strings(
+        "superelement/dof_names",
+        &["a.ux", "mode_1"],
+        "reduced coordinates",
+    )
+    .unwrap();
+    se.add_f64(
+        "superelement/M",
+        &[2.0, 0.1, 0.1, 1.0],
+        &[2, 2],
+        "mixed",
+        "reduced mass",
+    )
+    .unwrap();
+    se.add_f64(
+        "superelement/K",
+        &[5e6, 0.0, 0.0, 2.6e7],
+        &[2, 2],
+        "mixed",
+        "reduced stiffness",
+    )
+    .unwrap();
+    se.add_f64(
+        "superelement/invariants/mass",
+        &[2.0],
+        &[1],
+        "kg",
+        "total mass",
+    )
+    .unwrap();
+
+    let mut sweep = H5File::of_kind(FileKind::Sweep);
+    sweep
+        .add_strings(
+            "sweep/parameters/names",
+            &["second.backlash"],
+            "swept parameters",
+        )
+        .unwrap();
+    sweep
+        .add_f64(
+            "sweep/parameters/values",
+            &[5e-5, 7.5e-5, 1e-4],
+            &[3, 1],
+            "mixed",
+            "values per case",
+        )
+        .unwrap();
+    sweep
+        .add_strings(
+            "sweep/metrics/names",
+            &["peak_torque", "rattle_index"],
+            "metrics",
+        )
+        .unwrap();
+    sweep
+        .add_f64(
+            "sweep/metrics/values",
+            &[1.0, 2.0, 3.0, 4.0, f64::NAN, f64::NAN],
+            &[3, 2],
+            "mixed",
+            "metrics per case",
+        )
+        .unwrap();
+    sweep
+        .add_strings(
+            "sweep/status",
+            &["ok", "ok", "failed: Newton diverged at t = 0.31 s"],
+            "case status",
+        )
+        .unwrap();
+    vec![
+        (FileKind::Run, run),
+        (FileKind::Modes, modes),
+        (FileKind::Superelement, se),
+        (FileKind::Sweep, sweep),
+    ]
+}
+
+// Reference: docs/hdf5-schema.md, "Checking a file": the required members
+// of each kind and the agreement of their shapes. Each well-formed sample
+// passes both checkers (Rust `read_kind`, and check_h5.py with h5py); a
+// copy with one shape broken (one row too few in the 2-D member) is
+// refused by both, naming the member.
+#[test]
+fn file_kinds_follow_the_schema() {
+    let dir = scratch("kinds");
+    let with_h5py = h5py_available();
+    for (kind, f) in kinds() {
+        let path = dir.join(format!("{}.h5", kind.as_str()));
+        f.write(&path).unwrap();
+        let back = H5File::read_kind(&path, kind).unwrap();
+        assert_eq!(back, f);
+        let other = if kind == FileKind::Run {
+            FileKind::Sweep
+        } else {
+            FileKind::Run
+        };
+        let e = H5File::read_kind(&path, other).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!(
+                "a {} file, expected a {} file",
+                kind.as_str(),
+                other.as_str()
+            )),
+            "{e}"
+        );
+        if with_h5py {
+            let (ok, text) = run_check(
+                &path,
+                &serde_json::json!({"root_attrs": {"clonk_file": kind.as_str()}}),
+                &dir,
+            );
+            assert!(ok, "{text}");
+        }
+        // Break one shape.
+        let (member, broken) = match kind {
+            FileKind::Run => ("run/sensors/shaft_torque", vec![2usize]),
+            FileKind::Modes => ("modes/shapes", vec![3, 2]),
+            FileKind::Superelement => ("superelement/K", vec![1, 2]),
+            FileKind::Sweep => ("sweep/metrics/values", vec![2, 2]),
+        };
+        let mut bad = f.clone();
+        let mut parts: Vec<&str> = member.split('/').collect();
+        let leaf = parts.pop().unwrap();
+        let g = bad.group_mut(&parts.join("/")).unwrap();
+        let d = g.datasets.get_mut(leaf).unwrap();
+        let n: usize = broken.iter().product();
+        d.data = match &d.data {
+            Data::F64(v) => Data::F64(v[..n].to_vec()),
+            _ => unreachable!("all broken members are f64"),
+        };
+        d.shape = broken;
+        let e = bad.check_kind().unwrap_err().to_string();
+        assert!(e.contains(member), "{e}");
+        let bad_path = dir.join(format!("bad_{}.h5", kind.as_str()));
+        bad.write(&bad_path).unwrap();
+        assert!(H5File::read_kind(&bad_path, kind).is_err());
+        if with_h5py {
+            let (ok, text) = run_check(&bad_path, &serde_json::json!({}), &dir);
+            assert!(!ok && text.contains(member), "{kind:?}: {text}");
+        }
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

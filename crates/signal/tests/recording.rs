@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use clonk_signal::h5::H5File;
+use clonk_signal::h5::{FileKind, H5File};
 use clonk_signal::recording::{CsvOptions, Recording, UNIT_UNKNOWN};
 
 fn p(name: &str) -> PathBuf {
@@ -323,12 +323,13 @@ fn recording_through_hdf5() {
     let dir = std::env::temp_dir().join(format!("clonk_signal_rec_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("run.h5");
-    let mut f = H5File::new();
+    let mut f = H5File::of_kind(FileKind::Run);
     r.add_to_h5(&mut f, "run").unwrap();
     f.write(&path).unwrap();
     let back = Recording::read(&path).unwrap();
     assert_eq!(back.time, r.time);
     assert_eq!(back.channels, r.channels);
     assert_eq!(back.fs, r.fs);
+    H5File::read_kind(&path, FileKind::Run).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
