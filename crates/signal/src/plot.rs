@@ -385,3 +385,283 @@ pub fn time_history_png(
     })();
     finish(&tmp, path, drawn)
 }
+
+/// Memory layout of a grid of values over `x` (e.g. time) and `y` (e.g.
+/// frequency).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GridLayout {
+    /// `values[ix * y.len() + iy]`, as a [`crate::spectrum::Spectrogram`]
+    /// (frames × bins).
+    XMajor,
+    /// `values[iy * x.len() + ix]`, as [`crate::cwt::MorletCwt`] output
+    /// (frequencies × samples).
+    YMajor,
+}
+
+/// Colour scale of a heat map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HeatScale {
+    /// Values as they are.
+    Linear,
+    /// `10 log10(v / max)` for powers (PSD) or `20 log10(v / max)` for
+    /// amplitudes, clipped `range_db` below the maximum.
+    Decibel { power: bool, range_db: f64 },
+}
+
+/// A grid of values to draw as a heat map.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub values: &'a [f64],
+    pub layout: GridLayout,
+}
+
+/// Perceptually ordered colour map (anchors of viridis), `t` in [0, 1].
+fn colour_map(t: f64) -> RGBColor {
+    const ANCHORS: [(f64, f64, f64); 6] = [
+        (68.0, 1.0, 84.0),
+        (65.0, 68.0, 135.0),
+        (42.0, 120.0, 142.0),
+        (34.0, 168.0, 132.0),
+        (122.0, 209.0, 81.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let s = t * (ANCHORS.len() - 1) as f64;
+    let i = (s.floor() as usize).min(ANCHORS.len() - 2);
+    let f = s - i as f64;
+    let (a, b) = (ANCHORS[i], ANCHORS[i + 1]);
+    let mix = |p: f64, q: f64| (p + f * (q - p)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// Cell edges of `n` display cells over source centres `c`: midpoints,
+/// with half a cell beyond the first and last centre (geometric on a log
+/// axis).
+fn edges(c: &[f64], log: bool) -> Vec<f64> {
+    let n = c.len();
+    let mid = |a: f64, b: f64| if log { (a * b).sqrt() } else { 0.5 * (a + b) };
+    let mut e = Vec::with_capacity(n + 1);
+    if n == 1 {
+        let h = if log { c[0] * 0.5 } else { 0.5 };
+        return vec![c[0] - h, c[0] + h];
+    }
+    let first = if log {
+        c[0] * c[0] / c[1]
+    } else {
+        2.0 * c[0] - c[1]
+    };
+    let last = if log {
+        c[n - 1] * c[n - 1] / c[n - 2]
+    } else {
+        2.0 * c[n - 1] - c[n - 2]
+    };
+    e.push(mid(first, c[0]));
+    for w in c.windows(2) {
+        e.push(mid(w[0], w[1]));
+    }
+    e.push(mid(c[n - 1], last));
+    e
+}
+
+/// Heat map (spectrogram, scalogram) with a colour bar. `spec.log_y` puts
+/// the y axis (frequency) on a log scale; rows at y ≤ 0 are then dropped.
+/// Grids larger than the plot are max-pooled (a short transient stays
+/// visible).
+pub fn heatmap_png(
+    path: &Path,
+    spec: &PlotSpec,
+    grid: &Grid<'_>,
+    scale: HeatScale,
+    bar_label: &str,
+) -> Result<()> {
+    register_font().map_err(|e| plot_err(path, e))?;
+    let (nx, ny) = (grid.x.len(), grid.y.len());
+    if nx == 0 || ny == 0 || grid.values.len() != nx * ny {
+        return Err(plot_err(
+            path,
+            format!("grid of {nx} × {ny} with {} values", grid.values.len()),
+        ));
+    }
+    let at = |ix: usize, iy: usize| match grid.layout {
+        GridLayout::XMajor => grid.values[ix * ny + iy],
+        GridLayout::YMajor => grid.values[iy * nx + ix],
+    };
+    let rows: Vec<usize> = (0..ny)
+        .filter(|&i| !spec.log_y || grid.y[i] > 0.0)
+        .collect();
+    if rows.is_empty() {
+        return Err(plot_err(path, "no positive y values for a log axis"));
+    }
+    // Display cells: at most 600 × 300, each the max of its source cells.
+    let dx = nx.min(600);
+    let dy = rows.len().min(300);
+    let split = |n: usize, d: usize| -> Vec<(usize, usize)> {
+        (0..d)
+            .map(|k| (k * n / d, ((k + 1) * n / d).max(k * n / d + 1)))
+            .collect()
+    };
+    let xs = split(nx, dx);
+    let ys = split(rows.len(), dy);
+    let mut cells = vec![f64::NEG_INFINITY; dx * dy];
+    for (i, &(x0, x1)) in xs.iter().enumerate() {
+        for (j, &(y0, y1)) in ys.iter().enumerate() {
+            let mut m = f64::NEG_INFINITY;
+            for ix in x0..x1 {
+                for &iy in &rows[y0..y1] {
+                    let v = at(ix, iy);
+                    if v.is_finite() && v > m {
+                        m = v;
+                    }
+                }
+            }
+            cells[i * dy + j] = m;
+        }
+    }
+    let max = cells.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    if !max.is_finite() {
+        return Err(plot_err(path, "no finite values to plot"));
+    }
+    let (lo, hi, mapped): (f64, f64, Vec<f64>) = match scale {
+        HeatScale::Linear => {
+            let min = cells
+                .iter()
+                .cloned()
+                .filter(|v| v.is_finite())
+                .fold(f64::INFINITY, f64::min);
+            (min, if max > min { max } else { min + 1.0 }, cells.clone())
+        }
+        HeatScale::Decibel { power, range_db } => {
+            if max <= 0.0 || range_db.is_nan() || range_db <= 0.0 {
+                return Err(plot_err(
+                    path,
+                    "decibel scale needs positive values and range",
+                ));
+            }
+            let k = if power { 10.0 } else { 20.0 };
+            let m = cells
+                .iter()
+                .map(|&v| {
+                    if v > 0.0 {
+                        (k * (v / max).log10()).max(-range_db)
+                    } else {
+                        -range_db
+                    }
+                })
+                .collect();
+            (-range_db, 0.0, m)
+        }
+    };
+    // Centres of the display cells, and their edges.
+    let cx: Vec<f64> = xs
+        .iter()
+        .map(|&(a, b)| 0.5 * (grid.x[a] + grid.x[b - 1]))
+        .collect();
+    let cy: Vec<f64> = ys
+        .iter()
+        .map(|&(a, b)| {
+            let (p, q) = (grid.y[rows[a]], grid.y[rows[b - 1]]);
+            if spec.log_y {
+                (p * q).sqrt()
+            } else {
+                0.5 * (p + q)
+            }
+        })
+        .collect();
+    let ex = edges(&cx, false);
+    let ey = edges(&cy, spec.log_y);
+    let tmp = temp_png(path);
+    let drawn = (|| {
+        let root = BitMapBackend::new(&tmp, (spec.width, spec.height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (main, bar) = root.split_horizontally(spec.width.saturating_sub(130));
+        let x_range = ex[0]..ex[ex.len() - 1];
+        let y_range = ey[0]..ey[ey.len() - 1];
+        let rects = (0..dx)
+            .flat_map(|i| (0..dy).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                let t = (mapped[i * dy + j] - lo) / (hi - lo);
+                Rectangle::new(
+                    [(ex[i], ey[j]), (ex[i + 1], ey[j + 1])],
+                    colour_map(t).filled(),
+                )
+            });
+        if spec.log_y {
+            let mut chart = ChartBuilder::on(&main)
+                .caption(&spec.title, (FONT, 24))
+                .margin(12)
+                .x_label_area_size(48)
+                .y_label_area_size(80)
+                .build_cartesian_2d(x_range, y_range.log_scale())
+                .map_err(|e| e.to_string())?;
+            chart.draw_series(rects).map_err(|e| e.to_string())?;
+            mesh(&mut chart, spec)?;
+        } else {
+            let mut chart = ChartBuilder::on(&main)
+                .caption(&spec.title, (FONT, 24))
+                .margin(12)
+                .x_label_area_size(48)
+                .y_label_area_size(80)
+                .build_cartesian_2d(x_range, y_range)
+                .map_err(|e| e.to_string())?;
+            chart.draw_series(rects).map_err(|e| e.to_string())?;
+            mesh(&mut chart, spec)?;
+        }
+        // Colour bar.
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(50)
+            .margin_bottom(60)
+            .margin_right(12)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(|e| e.to_string())?;
+        let steps = 128;
+        cb.draw_series((0..steps).map(|k| {
+            let a = lo + (hi - lo) * k as f64 / steps as f64;
+            let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                colour_map((k as f64 + 0.5) / steps as f64).filled(),
+            )
+        }))
+        .map_err(|e| e.to_string())?;
+        cb.configure_mesh()
+            .disable_x_mesh()
+            .disable_x_axis()
+            .disable_y_mesh()
+            .y_desc(bar_label)
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 15))
+            .y_label_formatter(&|v| tick(*v))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())
+    })();
+    finish(&tmp, path, drawn)
+}
+
+fn mesh<X, Y>(
+    chart: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<X, Y>>,
+    spec: &PlotSpec,
+) -> std::result::Result<(), String>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(&spec.x_label)
+        .y_desc(&spec.y_label)
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .draw()
+        .map_err(|e| e.to_string())
+}

@@ -2,9 +2,21 @@
 
 use std::path::{Path, PathBuf};
 
-use clonk_signal::plot::{line_plot_png, time_history_png, PlotSpec, Series};
+use clonk_signal::cwt::{log_frequencies, MorletCwt, OMEGA0};
+use clonk_signal::plot::{
+    heatmap_png, line_plot_png, time_history_png, Grid, GridLayout, HeatScale, PlotSpec, Series,
+};
 use clonk_signal::recording::{CsvOptions, Recording};
+use clonk_signal::spectrum::{stft, SpectrogramScaling, StftConfig, Window};
 use clonk_signal::spectrum::{welch_psd, WelchConfig};
+
+/// Keep a copy of a plot in CLONK_PLOT_DIR, when set, for looking at.
+fn keep(path: &Path) {
+    if let Some(dir) = std::env::var_os("CLONK_PLOT_DIR") {
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::copy(path, Path::new(&dir).join(path.file_name().unwrap())).unwrap();
+    }
+}
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("clonk_signal_plot_{}_{name}", std::process::id()));
@@ -73,6 +85,7 @@ fn spectrum_plot_with_log_frequency_has_text_and_lines() {
         }],
     )
     .unwrap();
+    keep(&path);
     let (w, h, px) = decode(&path);
     assert_eq!((w, h), (1200, 700));
     let title = dark(&px, w, 0, 40);
@@ -119,6 +132,7 @@ fn time_history_panels() {
     let rec = Recording::from_csv_str(&text, Path::new("th.csv"), &CsvOptions::default()).unwrap();
     let path = dir.join("th.png");
     time_history_png(&path, &rec, &["torque", "speed"], "Bench run").unwrap();
+    keep(&path);
     let (w, h, px) = decode(&path);
     assert_eq!((w, h), (1200, 2 * 260 + 40));
     let blue_top = (0..h / 2)
@@ -164,5 +178,140 @@ fn time_history_panels() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("no channel \"nope\""), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn column_of(px: &[[u8; 3]], w: u32, h: u32, colour: [u8; 3]) -> Vec<u32> {
+    let mut cols: Vec<u32> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| px[(y * w + x) as usize] == colour)
+        .map(|(x, _)| x)
+        .collect();
+    cols.sort_unstable();
+    cols.dedup();
+    cols
+}
+
+// Reference: the heat-map layout and the colour map's end points. A 100 Hz
+// tone of amplitude 1 with one impulse ("clonk") of height 40 at t = 1.0 s:
+// in the amplitude spectrogram (dB, 60 dB range) the maximum — the top
+// colour of the map, (253, 231, 37) — lies in the frames that contain the
+// impulse, so its pixels sit in a narrow band of columns around t = 1 s,
+// i.e. the middle of the 2 s time axis (the plot area spans about
+// x = 92…1058 px: 1 s is near 575 px; tolerance ±60 px, two frame widths).
+// The bottom colour (68, 1, 84) is present (clipped cells). A CWT
+// scalogram on a log frequency axis renders too.
+#[test]
+fn spectrogram_and_scalogram_heat_maps() {
+    let dir = scratch("heat");
+    let fs = 2000.0;
+    let n = 4000;
+    let mut x: Vec<f64> = (0..n)
+        .map(|i| (2.0 * std::f64::consts::PI * 100.0 * i as f64 / fs).sin())
+        .collect();
+    x[2000] += 40.0;
+    let sg = stft(
+        &x,
+        fs,
+        &StftConfig {
+            segment_len: 128,
+            hop: 32,
+            window: Window::Hann,
+            scaling: SpectrogramScaling::Amplitude,
+        },
+    )
+    .unwrap();
+    let spec = PlotSpec::new(
+        "Spectrogram: 100 Hz tone and one impact at 1 s",
+        "time [s]",
+        "frequency [Hz]",
+    );
+    let path = dir.join("spectrogram.png");
+    let grid = Grid {
+        x: &sg.times,
+        y: &sg.freq,
+        values: &sg.values,
+        layout: GridLayout::XMajor,
+    };
+    heatmap_png(
+        &path,
+        &spec,
+        &grid,
+        HeatScale::Decibel {
+            power: false,
+            range_db: 60.0,
+        },
+        "amplitude [dB re max]",
+    )
+    .unwrap();
+    keep(&path);
+    let (w, h, px) = decode(&path);
+    assert_eq!((w, h), (1200, 700));
+    let top = column_of(&px[..], w, h, [253, 231, 37]);
+    let main_top: Vec<u32> = top.iter().copied().filter(|&c| c < 1070).collect();
+    println!(
+        "top-colour columns {:?}..{:?}",
+        main_top.first(),
+        main_top.last()
+    );
+    assert!(!main_top.is_empty());
+    assert!(
+        main_top.iter().all(|&c| (515..=635).contains(&c)),
+        "{main_top:?}"
+    );
+    assert!(!column_of(&px[..], w, h, [68, 1, 84]).is_empty());
+    assert!(dark(&px, w, 0, 40) > 200, "caption missing");
+
+    let chirp: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 / fs;
+            (2.0 * std::f64::consts::PI * (20.0 * t + 40.0 * t * t)).cos()
+        })
+        .collect();
+    let freqs = log_frequencies(10.0, 400.0, 160);
+    let mut cwt = MorletCwt::new(n, fs, &freqs, OMEGA0).unwrap();
+    let mut out = vec![0.0; freqs.len() * n];
+    cwt.magnitude_into(&chirp, &mut out).unwrap();
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
+    let mut spec = PlotSpec::new(
+        "Morlet scalogram of a chirp 20 → 180 Hz",
+        "time [s]",
+        "frequency [Hz]",
+    );
+    spec.log_y = true;
+    let path = dir.join("scalogram.png");
+    heatmap_png(
+        &path,
+        &spec,
+        &Grid {
+            x: &t,
+            y: &freqs,
+            values: &out,
+            layout: GridLayout::YMajor,
+        },
+        HeatScale::Linear,
+        "|W| [1]",
+    )
+    .unwrap();
+    keep(&path);
+    assert_eq!(decode(&path).0, 1200);
+    let e = heatmap_png(
+        &dir.join("bad.png"),
+        &spec,
+        &Grid {
+            x: &t,
+            y: &freqs,
+            values: &out[..10],
+            layout: GridLayout::YMajor,
+        },
+        HeatScale::Linear,
+        "",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("bad.png") && e.contains("grid of 4000 × 160 with 10 values"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
