@@ -31,6 +31,16 @@ pub enum SignalError {
         offset: u64,
         reason: String,
     },
+    /// A recording has no channel of the requested name.
+    #[error("{}: no channel {name:?}; channels: {}", file.display(), available.join(", "))]
+    UnknownChannel {
+        file: PathBuf,
+        name: String,
+        available: Vec<String>,
+    },
+    /// A file's extension names no recording format this crate reads.
+    #[error("{}: unknown recording format {extension:?} (csv, txt, wav, uff, unv, h5, hdf5)", file.display())]
+    UnknownFormat { file: PathBuf, extension: String },
     /// A file is not a readable HDF5 file (truncated, corrupt, wrong format).
     #[error("{}: not a readable HDF5 file: {reason}", file.display())]
     Hdf5File { file: PathBuf, reason: String },

@@ -794,9 +794,8 @@ fn fill_dataset(b: &mut hdf5_pure::DatasetBuilder, d: &Dataset, path: &str) -> R
     let shape: Vec<u64> = d.shape.iter().map(|&s| s as u64).collect();
     let n = d.data.len();
     match &d.data {
-        Data::F64(v) if n == 0 => {
+        Data::F64(_) if n == 0 => {
             b.with_dtype(hdf5_pure::make_f64_type());
-            let _ = v;
         }
         Data::I64(_) if n == 0 => {
             b.with_dtype(hdf5_pure::make_i64_type());

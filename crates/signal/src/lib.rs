@@ -28,6 +28,7 @@ pub mod h5;
 pub mod order;
 pub mod plot;
 pub mod recording;
+pub mod report;
 pub mod spectrum;
 
 pub use error::{Result, SignalError};

@@ -157,13 +157,9 @@ impl Recording {
             "wav" => Self::from_wav(path),
             "uff" | "unv" => Self::from_uff58(path),
             "h5" | "hdf5" => Self::from_h5(path),
-            _ => Err(SignalError::Parse {
+            _ => Err(SignalError::UnknownFormat {
                 file: path.to_path_buf(),
-                line: 0,
-                column: 0,
-                reason: format!(
-                    "unknown recording format {ext:?} (csv, txt, wav, uff, unv, h5, hdf5)"
-                ),
+                extension: ext,
             }),
         }
     }
@@ -173,18 +169,10 @@ impl Recording {
         self.channels
             .iter()
             .find(|c| c.name == name)
-            .ok_or_else(|| SignalError::Parse {
+            .ok_or_else(|| SignalError::UnknownChannel {
                 file: self.source.clone(),
-                line: 0,
-                column: 0,
-                reason: format!(
-                    "no channel {name:?}; channels: {}",
-                    self.channels
-                        .iter()
-                        .map(|c| c.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
+                name: name.to_string(),
+                available: self.channels.iter().map(|c| c.name.clone()).collect(),
             })
     }
 
