@@ -10,6 +10,17 @@
 //! M, boundary conditions and RBE2 ties are applied by a transformation
 //! `u = T u_r`, the eigen solver returns modes, and `classify` names them.
 
+pub mod assembly;
+pub mod constraints;
+pub mod error;
+pub mod shell;
+pub mod static_solve;
+
+pub use assembly::{Assembly, Directors, ShellModel};
+pub use constraints::{Constraints, Dof, Reduction};
+pub use error::FemError;
+pub use shell::ShellSection;
+
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 

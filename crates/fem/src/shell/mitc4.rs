@@ -1,0 +1,90 @@
+//! MITC4: 4-node shell of Dvorkin & Bathe (1984), "A continuum mechanics
+//! based four-node shell element for general nonlinear analysis", Eng.
+//! Comput. 1, 77–88.
+//!
+//! Node order counter-clockwise about the normal: (r, s) = (−1,−1), (1,−1),
+//! (1,1), (−1,1). Transverse shear strains are tied at the edge midpoints:
+//! `2e_rz` at A = (0, 1) and C = (0, −1), `2e_sz` at D = (1, 0) and
+//! B = (−1, 0), and interpolated linearly in between. Membrane and bending
+//! strains are taken from the displacement field (2×2 Gauss in-plane, 2
+//! points through the thickness).
+
+use super::{
+    add_drilling_point, add_mass_point, add_material_point, check_buffer, covariant_point, symmetrise,
+    ElementGeometry, ShellSection, Shape,
+};
+use crate::error::FemError;
+
+/// Degrees of freedom of one MITC4 element.
+pub const NDOF: usize = 24;
+
+const GAUSS: [f64; 2] = [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8];
+
+/// Writes the 24×24 stiffness matrix (row-major, DOF order node-major
+/// `ux uy uz rx ry rz`) into `k`, overwriting it.
+pub fn stiffness_into(geo: &ElementGeometry, section: &ShellSection, k: &mut [f64]) -> Result<(), FemError> {
+    check_buffer(k, NDOF)?;
+    k.fill(0.0);
+    let a = 0.5 * section.thickness;
+    for &z in &GAUSS {
+        // Tying points, at the same thickness coordinate.
+        let ta = covariant_point(geo, &Shape::quad(0.0, 1.0), a, z).rows[3];
+        let tc = covariant_point(geo, &Shape::quad(0.0, -1.0), a, z).rows[3];
+        let td = covariant_point(geo, &Shape::quad(1.0, 0.0), a, z).rows[4];
+        let tb = covariant_point(geo, &Shape::quad(-1.0, 0.0), a, z).rows[4];
+        for &r in &GAUSS {
+            for &s in &GAUSS {
+                let mut p = covariant_point(geo, &Shape::quad(r, s), a, z);
+                for j in 0..NDOF {
+                    p.rows[3][j] = 0.5 * (1.0 + s) * ta[j] + 0.5 * (1.0 - s) * tc[j];
+                    p.rows[4][j] = 0.5 * (1.0 + r) * td[j] + 0.5 * (1.0 - r) * tb[j];
+                }
+                add_material_point(k, NDOF, &p.rows, &p.g, section, 1.0)?;
+            }
+        }
+    }
+    let gamma = section.drilling * section.material.shear_modulus() * section.thickness;
+    for &r in &GAUSS {
+        for &s in &GAUSS {
+            add_drilling_point(k, geo, &Shape::quad(r, s), gamma, 1.0)?;
+        }
+    }
+    symmetrise(k, NDOF);
+    Ok(())
+}
+
+/// Writes the 24×24 consistent mass matrix into `m`, overwriting it.
+pub fn mass_into(geo: &ElementGeometry, section: &ShellSection, m: &mut [f64]) -> Result<(), FemError> {
+    check_buffer(m, NDOF)?;
+    m.fill(0.0);
+    for &r in &GAUSS {
+        for &s in &GAUSS {
+            add_mass_point(m, geo, &Shape::quad(r, s), section, 1.0)?;
+        }
+    }
+    Ok(())
+}
+
+/// Consistent nodal loads of a uniform surface traction `q` (N/m²): adds
+/// `∫ h_k q dA` to the translational entries of `f` (length 24).
+pub fn surface_load_into(geo: &ElementGeometry, q: [f64; 3], f: &mut [f64]) -> Result<(), FemError> {
+    if f.len() != NDOF {
+        return Err(FemError::BufferSize {
+            expected: NDOF,
+            found: f.len(),
+        });
+    }
+    for &r in &GAUSS {
+        for &s in &GAUSS {
+            let sh = Shape::quad(r, s);
+            let g = super::base_vectors(geo, &sh, 0.0, 0.0);
+            let da = super::norm(super::cross(g[0], g[1]));
+            for kn in 0..4 {
+                for c in 0..3 {
+                    f[6 * kn + c] += sh.h[kn] * q[c] * da;
+                }
+            }
+        }
+    }
+    Ok(())
+}

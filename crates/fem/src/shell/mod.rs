@@ -1,0 +1,428 @@
+//! Shell element kernels: MITC4 (4-node quadrilateral) and MITC3 (3-node
+//! triangle), both in the degenerated-continuum form of Dvorkin & Bathe with
+//! six degrees of freedom per node (`ux uy uz rx ry rz`, global axes).
+//!
+//! Kinematics, with `z ∈ [-1, 1]` through the thickness and `a = t/2`:
+//!
+//! ```text
+//! x(r, s, z) = Σ_k h_k (x_k + z a V_k)
+//! u(r, s, z) = Σ_k h_k (u_k + z a θ_k × V_k)
+//! ```
+//!
+//! `V_k` is the unit director at node k. The covariant strains
+//! `e_rr, e_ss, 2e_rs` come straight from the displacement field; the
+//! transverse shear strains `2e_rz, 2e_sz` are replaced by the assumed
+//! (tied) fields of MITC4 / MITC3, which removes shear locking. The strains
+//! are transformed to a local Cartesian frame at each integration point and
+//! combined with a plane-stress law (σ_zz = 0) with shear correction 5/6.
+//!
+//! A global rotation θ_k has a component along the director (drilling) that
+//! the shell kinematics does not see. It is tied to the in-plane rotation of
+//! the membrane field, `ω = ½ n·(a^α × ∂u/∂ξ_α)`, by a penalty
+//! `γ ∫ (θ·n − ω)² dA` with `γ = α_drill G t` (see [`ShellSection`]). The
+//! penalty vanishes for every rigid-body motion of any (also warped)
+//! element, so the six zero-energy modes are kept.
+//!
+//! Mass is consistent: `ρ t ∫ h_i h_j dA` on translations and
+//! `ρ t³/12 ∫ h_i h_j dA` on all three rotations (the drilling part of the
+//! rotary inertia is fictitious; it keeps M positive definite).
+
+pub mod mitc3;
+pub mod mitc4;
+
+use crate::error::FemError;
+use crate::Material;
+
+/// Default drilling penalty factor α in `γ = α G t`.
+///
+/// Chosen so that (i) the fictitious stiffness changes membrane-dominated
+/// results by far less than the discretisation error (measured in
+/// `DESIGN.md`: Scordelis–Lo, pinched cylinder and the tube torsion mode
+/// move by less than 0.01 % between α = 1e-4 and α = 1e-2), and (ii) the
+/// drilling oscillation that carries only the fictitious rotary inertia
+/// ρt³/12, at `f ≈ (1/2π) sqrt(12 α G / (ρ t²))`, stays far above the
+/// 12 kHz band of the tubes: 107 kHz for steel at t = 1.65 mm.
+pub const DEFAULT_DRILLING: f64 = 1e-2;
+
+/// Transverse shear correction factor (Reissner–Mindlin, uniform section).
+pub const SHEAR_CORRECTION: f64 = 5.0 / 6.0;
+
+/// Material and thickness of a shell element, plus the drilling factor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShellSection {
+    pub material: Material,
+    /// Wall thickness (m).
+    pub thickness: f64,
+    /// Drilling penalty factor α (dimensionless), `γ = α G t`.
+    pub drilling: f64,
+}
+
+impl ShellSection {
+    /// A section with the default drilling factor.
+    pub fn new(material: Material, thickness: f64) -> Self {
+        Self {
+            material,
+            thickness,
+            drilling: DEFAULT_DRILLING,
+        }
+    }
+
+    /// Checks the physical ranges; `property` names the section in errors.
+    pub fn validate(&self, property: u32) -> Result<(), FemError> {
+        let m = &self.material;
+        let bad = |reason: String| FemError::InvalidSection { property, reason };
+        if !(m.e.is_finite() && m.e > 0.0) {
+            return Err(bad(format!("Young's modulus {} Pa is not positive", m.e)));
+        }
+        if !(m.nu > -1.0 && m.nu < 0.5) {
+            return Err(bad(format!("Poisson's ratio {} is outside (-1, 0.5)", m.nu)));
+        }
+        if !(m.rho.is_finite() && m.rho >= 0.0) {
+            return Err(bad(format!("density {} kg/m^3 is negative", m.rho)));
+        }
+        if !(self.thickness.is_finite() && self.thickness > 0.0) {
+            return Err(bad(format!("thickness {} m is not positive", self.thickness)));
+        }
+        if !(self.drilling.is_finite() && self.drilling > 0.0) {
+            return Err(bad(format!("drilling factor {} is not positive", self.drilling)));
+        }
+        Ok(())
+    }
+}
+
+/// Geometry of one element: corner coordinates and unit directors (only the
+/// first `n` entries are used: 4 for MITC4, 3 for MITC3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElementGeometry {
+    pub x: [[f64; 3]; 4],
+    pub director: [[f64; 3]; 4],
+}
+
+impl ElementGeometry {
+    /// Geometry with every director equal to the flat-element normal
+    /// `(x_2 − x_0) × (x_3 − x_1)` (quad) or `(x_1 − x_0) × (x_2 − x_0)` (tri).
+    pub fn flat(x: &[[f64; 3]], n: usize) -> Self {
+        let mut g = Self {
+            x: [[0.0; 3]; 4],
+            director: [[0.0; 3]; 4],
+        };
+        g.x[..n].copy_from_slice(&x[..n]);
+        let normal = element_normal(&g.x, n);
+        for d in g.director.iter_mut().take(n) {
+            *d = normal;
+        }
+        g
+    }
+}
+
+/// Unit normal of the element's mean plane (zero vector if degenerate).
+pub fn element_normal(x: &[[f64; 3]; 4], n: usize) -> [f64; 3] {
+    let c = if n == 4 {
+        cross(sub(x[2], x[0]), sub(x[3], x[1]))
+    } else {
+        cross(sub(x[1], x[0]), sub(x[2], x[0]))
+    };
+    let l = norm(c);
+    if l > 0.0 {
+        scale(c, 1.0 / l)
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// Shape functions of one point: values and derivatives in (r, s).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Shape {
+    pub n: usize,
+    pub h: [f64; 4],
+    pub hr: [f64; 4],
+    pub hs: [f64; 4],
+}
+
+impl Shape {
+    pub fn quad(r: f64, s: f64) -> Self {
+        const RN: [f64; 4] = [-1.0, 1.0, 1.0, -1.0];
+        const SN: [f64; 4] = [-1.0, -1.0, 1.0, 1.0];
+        let mut sh = Shape {
+            n: 4,
+            ..Default::default()
+        };
+        for k in 0..4 {
+            sh.h[k] = 0.25 * (1.0 + r * RN[k]) * (1.0 + s * SN[k]);
+            sh.hr[k] = 0.25 * RN[k] * (1.0 + s * SN[k]);
+            sh.hs[k] = 0.25 * SN[k] * (1.0 + r * RN[k]);
+        }
+        sh
+    }
+
+    pub fn tri(r: f64, s: f64) -> Self {
+        Shape {
+            n: 3,
+            h: [1.0 - r - s, r, s, 0.0],
+            hr: [-1.0, 1.0, 0.0, 0.0],
+            hs: [-1.0, 0.0, 1.0, 0.0],
+        }
+    }
+}
+
+/// Covariant strain rows `[e_rr, e_ss, 2e_rs, 2e_rz, 2e_sz]` at one point,
+/// each a linear form over the element DOFs (6 per node), plus the
+/// covariant base vectors there.
+pub(crate) struct CovariantPoint {
+    pub rows: [[f64; 24]; 5],
+    pub g: [[f64; 3]; 3],
+}
+
+/// Base vectors `g_r, g_s, g_z` at (shape, z).
+pub(crate) fn base_vectors(geo: &ElementGeometry, sh: &Shape, a: f64, z: f64) -> [[f64; 3]; 3] {
+    let mut g = [[0.0; 3]; 3];
+    for k in 0..sh.n {
+        for i in 0..3 {
+            let xk = geo.x[k][i] + z * a * geo.director[k][i];
+            g[0][i] += sh.hr[k] * xk;
+            g[1][i] += sh.hs[k] * xk;
+            g[2][i] += sh.h[k] * a * geo.director[k][i];
+        }
+    }
+    g
+}
+
+/// Covariant strain rows at (shape, z). Uses `g·(θ × V) = θ·(V × g)`.
+pub(crate) fn covariant_point(geo: &ElementGeometry, sh: &Shape, a: f64, z: f64) -> CovariantPoint {
+    let g = base_vectors(geo, sh, a, z);
+    let mut rows = [[0.0; 24]; 5];
+    for k in 0..sh.n {
+        let v = geo.director[k];
+        let (h, hr, hs) = (sh.h[k], sh.hr[k], sh.hs[k]);
+        // u_,r = Σ hr (u + z a θ×V); u_,s likewise; u_,z = Σ h a θ×V.
+        // g·(θ×V) = θ·(V×g).
+        let vg = [cross(v, g[0]), cross(v, g[1]), cross(v, g[2])];
+        let t = 6 * k;
+        for i in 0..3 {
+            // e_rr = g_r·u_,r
+            rows[0][t + i] = hr * g[0][i];
+            rows[0][t + 3 + i] = z * a * hr * vg[0][i];
+            // e_ss = g_s·u_,s
+            rows[1][t + i] = hs * g[1][i];
+            rows[1][t + 3 + i] = z * a * hs * vg[1][i];
+            // 2e_rs = g_r·u_,s + g_s·u_,r
+            rows[2][t + i] = hs * g[0][i] + hr * g[1][i];
+            rows[2][t + 3 + i] = z * a * (hs * vg[0][i] + hr * vg[1][i]);
+            // 2e_rz = g_r·u_,z + g_z·u_,r
+            rows[3][t + i] = hr * g[2][i];
+            rows[3][t + 3 + i] = a * h * vg[0][i] + z * a * hr * vg[2][i];
+            // 2e_sz = g_s·u_,z + g_z·u_,s
+            rows[4][t + i] = hs * g[2][i];
+            rows[4][t + 3 + i] = a * h * vg[1][i] + z * a * hs * vg[2][i];
+        }
+    }
+    CovariantPoint { rows, g }
+}
+
+/// Adds `w · Bᵀ D B` to `k` for one integration point, where `cov` holds the
+/// (assumed) covariant strain rows and `g` the base vectors there.
+pub(crate) fn add_material_point(
+    k: &mut [f64],
+    ndof: usize,
+    cov: &[[f64; 24]; 5],
+    g: &[[f64; 3]; 3],
+    section: &ShellSection,
+    w: f64,
+) -> Result<(), FemError> {
+    let det = dot(g[0], cross(g[1], g[2]));
+    if !(det > 0.0) {
+        return Err(FemError::DegenerateGeometry {
+            reason: format!("Jacobian determinant {det:e} is not positive"),
+        });
+    }
+    // Contravariant base vectors g^i (rows of J^-1).
+    let inv = 1.0 / det;
+    let gc = [
+        scale(cross(g[1], g[2]), inv),
+        scale(cross(g[2], g[0]), inv),
+        scale(cross(g[0], g[1]), inv),
+    ];
+    // Local Cartesian frame: e3 along the director g_z, e1 along g_r.
+    let e3 = unit(g[2]);
+    let e1 = unit(sub(g[0], scale(e3, dot(g[0], e3))));
+    let e2 = cross(e3, e1);
+    let e = [e1, e2, e3];
+    let mut c = [[0.0; 3]; 3]; // c[i][a] = g^i · e_a
+    for i in 0..3 {
+        for a in 0..3 {
+            c[i][a] = dot(gc[i], e[a]);
+        }
+    }
+    // Local engineering strains [ε11, ε22, γ12, γ13, γ23] = Q · E.
+    const PAIRS: [(usize, usize); 5] = [(0, 0), (1, 1), (0, 1), (0, 2), (1, 2)];
+    let mut q = [[0.0; 5]; 5];
+    for (row, &(p, r)) in PAIRS.iter().enumerate() {
+        let f = if p == r { 1.0 } else { 2.0 };
+        q[row][0] = f * c[0][p] * c[0][r];
+        q[row][1] = f * c[1][p] * c[1][r];
+        q[row][2] = f * 0.5 * (c[0][p] * c[1][r] + c[1][p] * c[0][r]);
+        q[row][3] = f * 0.5 * (c[0][p] * c[2][r] + c[2][p] * c[0][r]);
+        q[row][4] = f * 0.5 * (c[1][p] * c[2][r] + c[2][p] * c[1][r]);
+    }
+    let mut b = [[0.0; 24]; 5];
+    for row in 0..5 {
+        for (col, qv) in q[row].iter().enumerate() {
+            if *qv != 0.0 {
+                for j in 0..ndof {
+                    b[row][j] += qv * cov[col][j];
+                }
+            }
+        }
+    }
+    let m = &section.material;
+    let ep = m.e / (1.0 - m.nu * m.nu);
+    let gm = m.shear_modulus();
+    let ks = SHEAR_CORRECTION * gm;
+    let wd = w * det;
+    // D·B (plane stress, transverse shear with correction).
+    let mut db = [[0.0; 24]; 5];
+    for j in 0..ndof {
+        db[0][j] = wd * ep * (b[0][j] + m.nu * b[1][j]);
+        db[1][j] = wd * ep * (m.nu * b[0][j] + b[1][j]);
+        db[2][j] = wd * gm * b[2][j];
+        db[3][j] = wd * ks * b[3][j];
+        db[4][j] = wd * ks * b[4][j];
+    }
+    for i in 0..ndof {
+        let row = &mut k[i * ndof..(i + 1) * ndof];
+        for a in 0..5 {
+            let bi = b[a][i];
+            if bi != 0.0 {
+                for (kij, dbj) in row.iter_mut().zip(&db[a][..ndof]) {
+                    *kij += bi * dbj;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Adds the drilling penalty `w γ d dᵀ |a_r × a_s|` at one mid-surface
+/// point, `d = θ·n − ½ n·(a^α × u_,α)`.
+pub(crate) fn add_drilling_point(
+    k: &mut [f64],
+    geo: &ElementGeometry,
+    sh: &Shape,
+    gamma: f64,
+    w: f64,
+) -> Result<(), FemError> {
+    let ndof = 6 * sh.n;
+    let g = base_vectors(geo, sh, 0.0, 0.0);
+    let an = cross(g[0], g[1]);
+    let area = norm(an);
+    if !(area > 0.0) {
+        return Err(FemError::DegenerateGeometry {
+            reason: "zero mid-surface area element".into(),
+        });
+    }
+    let n = scale(an, 1.0 / area);
+    let a1 = scale(cross(g[1], n), 1.0 / area);
+    let a2 = scale(cross(n, g[0]), 1.0 / area);
+    // ω = ½ [u_,r·(n×a¹) + u_,s·(n×a²)]
+    let c1 = cross(n, a1);
+    let c2 = cross(n, a2);
+    let mut d = [0.0; 24];
+    for kn in 0..sh.n {
+        for i in 0..3 {
+            d[6 * kn + i] = -0.5 * (sh.hr[kn] * c1[i] + sh.hs[kn] * c2[i]);
+            d[6 * kn + 3 + i] = sh.h[kn] * n[i];
+        }
+    }
+    let f = w * gamma * area;
+    for i in 0..ndof {
+        let di = f * d[i];
+        if di != 0.0 {
+            for j in 0..ndof {
+                k[i * ndof + j] += di * d[j];
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Adds the consistent mass of one mid-surface point: `w ρ t h_i h_j dA` on
+/// translations and `w ρ t³/12 h_i h_j dA` on rotations.
+pub(crate) fn add_mass_point(
+    m: &mut [f64],
+    geo: &ElementGeometry,
+    sh: &Shape,
+    section: &ShellSection,
+    w: f64,
+) -> Result<(), FemError> {
+    let ndof = 6 * sh.n;
+    let g = base_vectors(geo, sh, 0.0, 0.0);
+    let area = norm(cross(g[0], g[1]));
+    if !(area > 0.0) {
+        return Err(FemError::DegenerateGeometry {
+            reason: "zero mid-surface area element".into(),
+        });
+    }
+    let t = section.thickness;
+    let mt = w * area * section.material.rho * t;
+    let mr = mt * t * t / 12.0;
+    for i in 0..sh.n {
+        for j in 0..sh.n {
+            let hij = sh.h[i] * sh.h[j];
+            for c in 0..3 {
+                m[(6 * i + c) * ndof + 6 * j + c] += mt * hij;
+                m[(6 * i + 3 + c) * ndof + 6 * j + 3 + c] += mr * hij;
+            }
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn check_buffer(buf: &[f64], ndof: usize) -> Result<(), FemError> {
+    if buf.len() != ndof * ndof {
+        return Err(FemError::BufferSize {
+            expected: ndof * ndof,
+            found: buf.len(),
+        });
+    }
+    Ok(())
+}
+
+/// Symmetrises `k` in place (removes round-off asymmetry of Bᵀ D B sums).
+pub(crate) fn symmetrise(k: &mut [f64], ndof: usize) {
+    for i in 0..ndof {
+        for j in i + 1..ndof {
+            let v = 0.5 * (k[i * ndof + j] + k[j * ndof + i]);
+            k[i * ndof + j] = v;
+            k[j * ndof + i] = v;
+        }
+    }
+}
+
+#[inline]
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline]
+pub(crate) fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+#[inline]
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+#[inline]
+pub(crate) fn unit(a: [f64; 3]) -> [f64; 3] {
+    scale(a, 1.0 / norm(a))
+}
