@@ -28,7 +28,7 @@ pub const NDOF: usize = 18;
 
 const GAUSS_Z: [f64; 2] = [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8];
 /// Degree-2 triangle rule: points (r, s) and weights (sum ½).
-const TRI3: [(f64, f64, f64); 3] = [
+pub(crate) const TRI3: [(f64, f64, f64); 3] = [
     (1.0 / 6.0, 1.0 / 6.0, 1.0 / 6.0),
     (2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0),
     (1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0),

@@ -64,27 +64,3 @@ pub fn mass_into(geo: &ElementGeometry, section: &ShellSection, m: &mut [f64]) -
     }
     Ok(())
 }
-
-/// Consistent nodal loads of a uniform surface traction `q` (N/m²): adds
-/// `∫ h_k q dA` to the translational entries of `f` (length 24).
-pub fn surface_load_into(geo: &ElementGeometry, q: [f64; 3], f: &mut [f64]) -> Result<(), FemError> {
-    if f.len() != NDOF {
-        return Err(FemError::BufferSize {
-            expected: NDOF,
-            found: f.len(),
-        });
-    }
-    for &r in &GAUSS {
-        for &s in &GAUSS {
-            let sh = Shape::quad(r, s);
-            let g = super::base_vectors(geo, &sh, 0.0, 0.0);
-            let da = super::norm(super::cross(g[0], g[1]));
-            for kn in 0..4 {
-                for c in 0..3 {
-                    f[6 * kn + c] += sh.h[kn] * q[c] * da;
-                }
-            }
-        }
-    }
-    Ok(())
-}

@@ -31,7 +31,7 @@ pub mod mitc3;
 pub mod mitc4;
 
 use crate::error::FemError;
-use crate::Material;
+use crate::{ElementKind, Material};
 
 /// Default drilling penalty factor α in `γ = α G t`.
 ///
@@ -376,6 +376,37 @@ pub(crate) fn add_mass_point(
     }
     Ok(())
 }
+
+/// Adds the consistent nodal loads `∫ h_k q dA` of a uniform surface
+/// traction `q` (N/m²) to the translational entries of `f` (length 6·n,
+/// n = 4 for [`ElementKind::Quad4`], 3 for [`ElementKind::Tri3`]).
+pub fn surface_load_into(kind: ElementKind, geo: &ElementGeometry, q: [f64; 3], f: &mut [f64]) -> Result<(), FemError> {
+    let quad = [(-GAUSS_1, -GAUSS_1), (GAUSS_1, -GAUSS_1), (GAUSS_1, GAUSS_1), (-GAUSS_1, GAUSS_1)];
+    let points: Vec<(Shape, f64)> = match kind {
+        ElementKind::Quad4 => quad.iter().map(|&(r, s)| (Shape::quad(r, s), 1.0)).collect(),
+        ElementKind::Tri3 => mitc3::TRI3.iter().map(|&(r, s, w)| (Shape::tri(r, s), w)).collect(),
+    };
+    let n = points[0].0.n;
+    if f.len() != 6 * n {
+        return Err(FemError::BufferSize {
+            expected: 6 * n,
+            found: f.len(),
+        });
+    }
+    for (sh, w) in &points {
+        let g = base_vectors(geo, sh, 0.0, 0.0);
+        let da = w * norm(cross(g[0], g[1]));
+        for k in 0..n {
+            for c in 0..3 {
+                f[6 * k + c] += sh.h[k] * q[c] * da;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Gauss abscissa of the 2-point rule, 1/√3.
+pub(crate) const GAUSS_1: f64 = 0.577_350_269_189_625_8;
 
 pub(crate) fn check_buffer(buf: &[f64], ndof: usize) -> Result<(), FemError> {
     if buf.len() != ndof * ndof {
