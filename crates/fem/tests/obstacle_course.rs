@@ -15,139 +15,10 @@
 //!   isoparametric element (six zero-energy modes; Σ M_trans = ρ t A).
 
 use clonk_fem::constraints::Constraints;
-use clonk_fem::shell::{mitc3, mitc4, surface_load_into, ElementGeometry, ShellSection};
-use clonk_fem::static_solve::solve_spd;
-use clonk_fem::{Assembly, Element, ElementKind, Material, Mesh, Reduction, ShellModel};
+use clonk_fem::shell::canonical::{cylinder_patch, pinched_cylinder, scordelis_lo};
+use clonk_fem::shell::{mitc3, mitc4, ElementGeometry, ShellSection, DEFAULT_DRILLING};
+use clonk_fem::{Assembly, Directors, ElementKind, Material, Reduction, ShellModel};
 use faer::{Mat, Side};
-
-/// A cylindrical patch about the y axis: angle φ from the +z axis
-/// (x = R sin φ, z = R cos φ), φ ∈ [0, phi], y ∈ [0, len]; `nphi × ny`
-/// quads, or twice as many triangles. Node (i, j) has index `j (nphi+1) + i`.
-fn cylinder_patch(r: f64, phi: f64, len: f64, nphi: usize, ny: usize, kind: ElementKind) -> Mesh {
-    let mut mesh = Mesh::default();
-    for j in 0..=ny {
-        for i in 0..=nphi {
-            let a = phi * i as f64 / nphi as f64;
-            let y = len * j as f64 / ny as f64;
-            mesh.nodes.push([r * a.sin(), y, r * a.cos()]);
-            mesh.node_ids.push(mesh.nodes.len() as u64);
-        }
-    }
-    let id = |i: usize, j: usize| j * (nphi + 1) + i;
-    for j in 0..ny {
-        for i in 0..nphi {
-            // counter-clockwise about the outward normal
-            let q = [id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j)];
-            match kind {
-                ElementKind::Quad4 => mesh.elements.push(Element {
-                    kind,
-                    nodes: q,
-                    property: 0,
-                    id: mesh.elements.len() as u64 + 1,
-                }),
-                ElementKind::Tri3 => {
-                    for t in [[q[0], q[1], q[2], 0], [q[0], q[2], q[3], 0]] {
-                        mesh.elements.push(Element {
-                            kind,
-                            nodes: t,
-                            property: 0,
-                            id: mesh.elements.len() as u64 + 1,
-                        });
-                    }
-                }
-            }
-        }
-    }
-    mesh
-}
-
-/// Scordelis–Lo roof, quarter model, `n × n` mesh: returns the downward
-/// displacement of the free-edge midpoint.
-fn scordelis_lo(n: usize, kind: ElementKind) -> f64 {
-    let (r, len, t) = (25.0, 50.0, 0.25);
-    let phi = 40f64.to_radians();
-    let mesh = cylinder_patch(r, phi, 0.5 * len, n, n, kind);
-    let section = ShellSection::new(
-        Material {
-            e: 4.32e8,
-            nu: 0.0,
-            rho: 1.0,
-        },
-        t,
-    );
-    let model = ShellModel::new(mesh, section);
-    let asm = Assembly::new(&model).unwrap();
-    let k = asm.stiffness(&model).unwrap();
-    let mut c = Constraints::new();
-    let id = |i: usize, j: usize| j * (n + 1) + i;
-    for i in 0..=n {
-        // diaphragm at y = 0: ux = uz = ry = 0
-        c.fix(id(i, 0), &[0, 2, 4]).unwrap();
-        // symmetry y = L/2: uy = rx = rz = 0
-        c.fix(id(i, n), &[1, 3, 5]).unwrap();
-    }
-    for j in 0..=n {
-        // symmetry x = 0 (crown): ux = ry = rz = 0
-        c.fix(id(0, j), &[0, 4, 5]).unwrap();
-    }
-    let red = Reduction::new(&model.mesh.nodes, &c).unwrap();
-    let mut f = vec![0.0; model.ndof()];
-    let mut fe = [0.0; 24];
-    for (e, el) in model.mesh.elements.iter().enumerate() {
-        let nn = if el.kind == ElementKind::Quad4 { 4 } else { 3 };
-        let fe = &mut fe[..6 * nn];
-        fe.fill(0.0);
-        surface_load_into(el.kind, asm.geometry(e), [0.0, 0.0, -90.0], fe).unwrap();
-        for a in 0..nn {
-            for d in 0..6 {
-                f[6 * el.nodes[a] + d] += fe[6 * a + d];
-            }
-        }
-    }
-    let kr = red.reduce_matrix(&k).unwrap();
-    let ur = solve_spd(&kr, &red.reduce_vector(&f).unwrap()).unwrap();
-    let u = red.expand(&ur).unwrap();
-    -u[6 * id(n, n) + 2]
-}
-
-/// Pinched cylinder with end diaphragms, octant model, `n × n` mesh:
-/// returns the inward displacement under the load (full load P = 1).
-fn pinched_cylinder(n: usize) -> f64 {
-    let (r, len, t) = (300.0, 600.0, 3.0);
-    let mesh = cylinder_patch(r, std::f64::consts::FRAC_PI_2, 0.5 * len, n, n, ElementKind::Quad4);
-    let section = ShellSection::new(
-        Material {
-            e: 3.0e6,
-            nu: 0.3,
-            rho: 1.0,
-        },
-        t,
-    );
-    let model = ShellModel::new(mesh, section);
-    let asm = Assembly::new(&model).unwrap();
-    let k = asm.stiffness(&model).unwrap();
-    let mut c = Constraints::new();
-    let id = |i: usize, j: usize| j * (n + 1) + i;
-    for i in 0..=n {
-        // symmetry y = 0 (load plane): uy = rx = rz = 0
-        c.fix(id(i, 0), &[1, 3, 5]).unwrap();
-        // diaphragm y = L/2: ux = uz = ry = 0
-        c.fix(id(i, n), &[0, 2, 4]).unwrap();
-    }
-    for j in 0..=n {
-        // symmetry x = 0: ux = ry = rz = 0
-        c.fix(id(0, j), &[0, 4, 5]).unwrap();
-        // symmetry z = 0: uz = rx = ry = 0
-        c.fix(id(n, j), &[2, 3, 4]).unwrap();
-    }
-    let red = Reduction::new(&model.mesh.nodes, &c).unwrap();
-    let mut f = vec![0.0; model.ndof()];
-    f[6 * id(0, 0) + 2] = -0.25;
-    let kr = red.reduce_matrix(&k).unwrap();
-    let ur = solve_spd(&kr, &red.reduce_vector(&f).unwrap()).unwrap();
-    let u = red.expand(&ur).unwrap();
-    -u[6 * id(0, 0) + 2]
-}
 
 fn steel() -> ShellSection {
     ShellSection::new(
@@ -254,7 +125,7 @@ fn consistent_mass_sums_to_rho_t_area() {
 /// usual acceptance for this mesh; the convergence table is in DESIGN.md.
 #[test]
 fn scordelis_lo_roof_mitc4() {
-    let w = scordelis_lo(16, ElementKind::Quad4);
+    let w = scordelis_lo(16, ElementKind::Quad4, Directors::default(), DEFAULT_DRILLING).unwrap();
     let err = w / 0.3024 - 1.0;
     eprintln!("Scordelis-Lo MITC4 16x16: {w:.5} ({:+.3} %)", 100.0 * err);
     assert!(err.abs() < 0.02, "w = {w}, error {:.3} %", 100.0 * err);
@@ -265,7 +136,7 @@ fn scordelis_lo_roof_mitc4() {
 /// slowly than quads; the figure is the measured 24-cell error with margin.
 #[test]
 fn scordelis_lo_roof_mitc3() {
-    let w = scordelis_lo(24, ElementKind::Tri3);
+    let w = scordelis_lo(24, ElementKind::Tri3, Directors::default(), DEFAULT_DRILLING).unwrap();
     let err = w / 0.3024 - 1.0;
     eprintln!("Scordelis-Lo MITC3 24x24x2: {w:.5} ({:+.3} %)", 100.0 * err);
     assert!(err.abs() < 0.03, "w = {w}, error {:.3} %", 100.0 * err);
@@ -275,7 +146,7 @@ fn scordelis_lo_roof_mitc3() {
 /// Belytschko et al.'s reference 1.8248e-5. Tolerance 2 %.
 #[test]
 fn pinched_cylinder_mitc4() {
-    let w = pinched_cylinder(32);
+    let w = pinched_cylinder(32, Directors::default(), DEFAULT_DRILLING).unwrap();
     let err = w / 1.8248e-5 - 1.0;
     eprintln!("pinched cylinder MITC4 32x32: {w:.5e} ({:+.3} %)", 100.0 * err);
     assert!(err.abs() < 0.02, "w = {w:e}, error {:.3} %", 100.0 * err);

@@ -27,6 +27,7 @@
 //! `ρ t³/12 ∫ h_i h_j dA` on all three rotations (the drilling part of the
 //! rotary inertia is fictitious; it keeps M positive definite).
 
+pub mod canonical;
 pub mod mitc3;
 pub mod mitc4;
 
