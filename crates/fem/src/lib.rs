@@ -102,3 +102,5 @@ pub struct Mesh {
     /// The file the mesh came from, for messages.
     pub source: Option<PathBuf>,
 }
+
+pub mod eigen;

@@ -1,0 +1,1059 @@
+//! Sparse generalized symmetric eigen solver `K φ = λ M φ`, `λ = ω²`.
+//!
+//! Method: shift-invert block Lanczos in the M-inner product with full
+//! reorthogonalisation (classical Gram–Schmidt, two passes), on the operator
+//! `OP = (K − σM)⁻¹ M`, whose eigenvalues are `θ = 1 / (λ − σ)`
+//! (Ericsson & Ruhe 1980; Grimes, Lewis & Simon 1994). `K − σM` is factored
+//! once per shift by faer's sparse LDLᵀ (AMD ordering, symbolic analysis
+//! shared by all shifts). By Sylvester's law of inertia the number of
+//! negative pivots of `K − σM = L D Lᵀ` is the number of eigenvalues below σ
+//! (the Sturm-sequence count); it fixes how many modes must be found below a
+//! bound and proves afterwards that none was missed.
+//!
+//! Spectrum slicing: the first shift is negative (so that rigid-body zero
+//! modes of a free–free `K` are found and `K − σM` is definite); converged
+//! Ritz pairs are locked, later Lanczos runs are kept M-orthogonal to them,
+//! and the shift moves up to a verified frontier below which the Sturm count
+//! equals the number of locked modes.
+//!
+//! Input convention: `K` and `M` are square, symmetric, stored with both
+//! triangles (as assembly produces them); only their lower triangles enter
+//! the factorisation, both triangles enter products.
+
+use std::time::{Duration, Instant};
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::linalg::matmul::matmul;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams, LdltRef,
+    SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
+
+/// Errors of the eigen solver, each with the shift or bound at which it
+/// arose.
+#[derive(Debug, thiserror::Error)]
+pub enum EigenError {
+    #[error("K is {k_rows}×{k_cols} but M is {m_rows}×{m_cols}; both must be square and equal")]
+    Dimension {
+        k_rows: usize,
+        k_cols: usize,
+        m_rows: usize,
+        m_cols: usize,
+    },
+    #[error("symbolic LDLᵀ analysis of K − σM failed: {0}")]
+    Symbolic(String),
+    #[error("LDLᵀ of K − σM at σ = {shift:.6e} rad²/s² failed at pivot {pivot} even after shifting (σ sits on an eigenvalue or M is not semidefinite)")]
+    Factorization { shift: f64, pivot: usize },
+    #[error("K − σM at σ = {shift:.6e} rad²/s² has {count} negative pivots: K has eigenvalues below the initial shift (K not positive semidefinite, or the shift is not low enough)")]
+    BelowInitialShift { shift: f64, count: usize },
+    #[error("Sturm check failed: {sturm} eigenvalues lie below {bound:.6e} rad²/s² ({hz:.3} Hz) but {found} were found after {shifts} shifts")]
+    MissedModes {
+        bound: f64,
+        hz: f64,
+        sturm: usize,
+        found: usize,
+        shifts: usize,
+    },
+    #[error("Lanczos at σ = {shift:.6e} rad²/s²: dense eigen solve of the {size}×{size} projected matrix failed")]
+    Projected { shift: f64, size: usize },
+    #[error(
+        "the problem has {n} DOF, {locked} modes locked: no room for a Lanczos block of {block}"
+    )]
+    TooSmall {
+        n: usize,
+        locked: usize,
+        block: usize,
+    },
+}
+
+/// Which modes to compute.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Want {
+    /// All modes with λ = ω² below this bound (rad²/s²).
+    Below(f64),
+    /// The lowest `n` modes.
+    First(usize),
+}
+
+impl Want {
+    /// All modes below a frequency in Hz.
+    pub fn below_hz(f: f64) -> Self {
+        let w = 2.0 * std::f64::consts::PI * f;
+        Want::Below(w * w)
+    }
+}
+
+/// Solver settings.
+#[derive(Clone, Debug)]
+pub struct EigenOptions {
+    pub want: Want,
+    /// Convergence of a Ritz pair: ‖OP y − θ y‖_M ≤ tolerance · |θ|.
+    pub tolerance: f64,
+    /// Lanczos block size (≥ 1); ≥ 2 finds degenerate pairs in one run.
+    pub block_size: usize,
+    /// Largest Lanczos basis per shift (columns).
+    pub max_basis: usize,
+    /// First shift (rad²/s², negative); default −10⁻³ · bound, or for
+    /// `Want::First` −10⁻⁶ · max(Kᵢᵢ / Mᵢᵢ).
+    pub initial_shift: Option<f64>,
+    /// Largest number of Lanczos runs (shifts) before giving up.
+    pub max_runs: usize,
+}
+
+impl Default for EigenOptions {
+    fn default() -> Self {
+        Self {
+            want: Want::First(10),
+            tolerance: 1e-10,
+            block_size: 3,
+            max_basis: 300,
+            initial_shift: None,
+            max_runs: 40,
+        }
+    }
+}
+
+impl EigenOptions {
+    pub fn new(want: Want) -> Self {
+        Self {
+            want,
+            ..Self::default()
+        }
+    }
+}
+
+/// Work counts and time of one solve.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EigenStats {
+    /// Numeric LDLᵀ factorisations (Lanczos shifts, Sturm checks, retries).
+    pub factorizations: usize,
+    /// Lanczos runs (one per shift used for iteration).
+    pub runs: usize,
+    /// Block Lanczos steps over all runs.
+    pub block_steps: usize,
+    /// Applications of OP to one vector (solves with the factor).
+    pub operator_columns: usize,
+    /// Shifts at which Lanczos ran (rad²/s²).
+    pub shifts: Vec<f64>,
+    /// Sturm count at the final check (eigenvalues below the verified bound).
+    pub sturm_count: usize,
+    /// The bound at which the Sturm count was taken (rad²/s²).
+    pub sturm_bound: f64,
+    pub time: Duration,
+}
+
+/// Modes of `K φ = λ M φ`: eigenvalues ascending, vectors M-orthonormal.
+#[derive(Clone, Debug)]
+pub struct Modes {
+    /// λ = ω² (rad²/s²), ascending.
+    pub eigenvalues: Vec<f64>,
+    /// One column per mode, `Φᵀ M Φ = I`.
+    pub vectors: Mat<f64>,
+    /// ‖Kφ − λMφ‖ / max(‖Kφ‖, |λ|‖Mφ‖, √ε ‖K‖_max ‖φ‖) per mode; the floor
+    /// keeps the figure meaningful for rigid-body modes where Kφ ≈ 0.
+    pub residuals: Vec<f64>,
+    pub stats: EigenStats,
+}
+
+impl Modes {
+    /// Natural frequencies f = sign(λ) √|λ| / 2π (Hz).
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        self.eigenvalues
+            .iter()
+            .map(|&l| l.signum() * l.abs().sqrt() / (2.0 * std::f64::consts::PI))
+            .collect()
+    }
+}
+
+/// Solve `K φ = λ M φ` for the modes selected by `opts.want`.
+pub fn solve(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    opts: &EigenOptions,
+) -> Result<Modes, EigenError> {
+    let t0 = Instant::now();
+    let n = k.nrows();
+    if k.ncols() != n || m.nrows() != n || m.ncols() != n {
+        return Err(EigenError::Dimension {
+            k_rows: k.nrows(),
+            k_cols: k.ncols(),
+            m_rows: m.nrows(),
+            m_cols: m.ncols(),
+        });
+    }
+    let mut stats = EigenStats::default();
+    let b = opts.block_size.max(1);
+    let empty = |stats: EigenStats| Modes {
+        eigenvalues: Vec::new(),
+        vectors: Mat::zeros(n, 0),
+        residuals: Vec::new(),
+        stats,
+    };
+    if n == 0 || matches!(opts.want, Want::First(0)) {
+        return Ok(empty(stats));
+    }
+    let mut shifted = ShiftedMatrix::new(k, m)?;
+
+    let kmax = max_abs(k);
+    let scale = diag_ratio_max(k, m);
+    let hi = match opts.want {
+        Want::Below(l) => Some(l),
+        Want::First(_) => None,
+    };
+    let sigma0 = opts.initial_shift.unwrap_or(match hi {
+        Some(l) if l > 0.0 => -1e-3 * l,
+        _ => -1e-6 * scale.max(f64::MIN_POSITIVE),
+    });
+
+    // Sturm count at the bound: how many modes the answer must hold.
+    let target = match opts.want {
+        Want::Below(l) => {
+            let f = shifted.factor(k, m, l, &mut stats)?;
+            let c = f.negatives;
+            stats.sturm_count = c;
+            stats.sturm_bound = f.shift;
+            c
+        }
+        Want::First(c) => c.min(n),
+    };
+    if target == 0 {
+        stats.time = t0.elapsed();
+        return Ok(empty(stats));
+    }
+
+    let mut fac = shifted.factor(k, m, sigma0, &mut stats)?;
+    if fac.negatives > 0 {
+        return Err(EigenError::BelowInitialShift {
+            shift: fac.shift,
+            count: fac.negatives,
+        });
+    }
+    let mut frontier = fac.shift;
+    let mut locked = Locked::new(n, target + 2 * b);
+    let mut lanczos = Lanczos::new(n, b, opts.max_basis);
+
+    for _run in 0..opts.max_runs {
+        stats.runs += 1;
+        stats.shifts.push(fac.shift);
+        let remaining = target.saturating_sub(locked.count);
+        let lo = frontier;
+        let accept = |l: f64| l >= lo && hi.is_none_or(|h| l < h);
+        let new = lanczos.run(
+            m,
+            &shifted,
+            &fac,
+            &mut locked,
+            remaining.max(1),
+            opts.tolerance,
+            &accept,
+            &mut stats,
+        )?;
+        let done = match hi {
+            Some(h) => {
+                if locked.count >= target {
+                    true
+                } else {
+                    // Verify the frontier just above the highest locked mode.
+                    let top = locked.max_eigenvalue().unwrap_or(frontier);
+                    let cand = top + 1e-6 * top.abs().max(1e-12 * h.abs());
+                    if cand >= h {
+                        false
+                    } else {
+                        let f2 = shifted.factor(k, m, cand, &mut stats)?;
+                        let below = locked.count_below(f2.shift);
+                        if f2.negatives == below && new > 0 {
+                            frontier = f2.shift;
+                            fac = f2;
+                        } else {
+                            // Missing modes between the frontier and cand:
+                            // iterate from the middle of that slice.
+                            let mid = 0.5 * (frontier + cand);
+                            fac = shifted.factor(k, m, mid, &mut stats)?;
+                        }
+                        false
+                    }
+                }
+            }
+            None => {
+                if locked.count >= target {
+                    let mut ls = locked.sorted_eigenvalues();
+                    ls.truncate(target + 1);
+                    let cand = if ls.len() > target {
+                        0.5 * (ls[target - 1] + ls[target])
+                    } else {
+                        let t = ls[target - 1];
+                        t + 1e-6 * t.abs().max(1e-12 * scale)
+                    };
+                    let f2 = shifted.factor(k, m, cand, &mut stats)?;
+                    stats.sturm_count = f2.negatives;
+                    stats.sturm_bound = f2.shift;
+                    if f2.negatives == target && locked.count_below(f2.shift) == target {
+                        true
+                    } else {
+                        fac = f2;
+                        false
+                    }
+                } else {
+                    let top = locked.max_eigenvalue().unwrap_or(frontier);
+                    let cand = top + 1e-6 * top.abs().max(1e-12 * scale);
+                    let f2 = shifted.factor(k, m, cand, &mut stats)?;
+                    if f2.negatives == locked.count_below(f2.shift) && new > 0 {
+                        frontier = f2.shift;
+                        fac = f2;
+                    } else {
+                        let mid = 0.5 * (frontier + cand);
+                        fac = shifted.factor(k, m, mid, &mut stats)?;
+                    }
+                    false
+                }
+            }
+        };
+        if done {
+            return Ok(finish(k, m, locked, target, kmax, stats, t0));
+        }
+    }
+    let bound = hi.unwrap_or(stats.sturm_bound);
+    Err(EigenError::MissedModes {
+        bound,
+        hz: bound.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+        sturm: target,
+        found: locked.count.min(target),
+        shifts: stats.runs,
+    })
+}
+
+fn finish(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    locked: Locked,
+    target: usize,
+    kmax: f64,
+    mut stats: EigenStats,
+    t0: Instant,
+) -> Modes {
+    let n = locked.vectors.nrows();
+    let mut order: Vec<usize> = (0..locked.count).collect();
+    order.sort_by(|&a, &b| locked.values[a].total_cmp(&locked.values[b]));
+    order.truncate(target);
+    let mut vectors = Mat::zeros(n, order.len());
+    let mut eigenvalues = Vec::with_capacity(order.len());
+    for (c, &i) in order.iter().enumerate() {
+        vectors.col_mut(c).copy_from(locked.vectors.col(i));
+        eigenvalues.push(locked.values[i]);
+    }
+    let mut kx = vec![0.0; n];
+    let mut mx = vec![0.0; n];
+    let residuals = (0..order.len())
+        .map(|c| {
+            let x = vectors.col(c).try_as_col_major().map(|v| v.as_slice());
+            let x: Vec<f64> = match x {
+                Some(s) => s.to_vec(),
+                None => (0..n).map(|i| vectors[(i, c)]).collect(),
+            };
+            csc_matvec_into(k, &x, &mut kx);
+            csc_matvec_into(m, &x, &mut mx);
+            let l = eigenvalues[c];
+            let r: f64 = kx
+                .iter()
+                .zip(&mx)
+                .map(|(a, b)| (a - l * b).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let nk = norm(&kx);
+            let nm = norm(&mx) * l.abs();
+            let floor = f64::EPSILON.sqrt() * kmax * norm(&x);
+            r / nk.max(nm).max(floor).max(f64::MIN_POSITIVE)
+        })
+        .collect();
+    stats.time = t0.elapsed();
+    Modes {
+        eigenvalues,
+        vectors,
+        residuals,
+        stats,
+    }
+}
+
+fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+fn max_abs(a: SparseColMatRef<'_, usize, f64>) -> f64 {
+    let mut v: f64 = 0.0;
+    for j in 0..a.ncols() {
+        for x in a.val_of_col(j) {
+            v = v.max(x.abs());
+        }
+    }
+    v
+}
+
+/// max over i of Kᵢᵢ / Mᵢᵢ (for Mᵢᵢ > 0): an upper estimate of the spectrum.
+fn diag_ratio_max(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>) -> f64 {
+    let dk = diagonal(k);
+    let dm = diagonal(m);
+    dk.iter()
+        .zip(&dm)
+        .filter(|(_, &mm)| mm > 0.0)
+        .map(|(&kk, &mm)| kk / mm)
+        .fold(0.0, f64::max)
+}
+
+fn diagonal(a: SparseColMatRef<'_, usize, f64>) -> Vec<f64> {
+    let mut d = vec![0.0; a.ncols()];
+    for (j, dj) in d.iter_mut().enumerate() {
+        for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+            if i == j {
+                *dj += v;
+            }
+        }
+    }
+    d
+}
+
+/// y = A x for a CSC matrix (all stored entries).
+pub fn csc_matvec_into(a: SparseColMatRef<'_, usize, f64>, x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for (j, &xj) in x.iter().enumerate().take(a.ncols()) {
+        if xj == 0.0 {
+            continue;
+        }
+        for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+            y[i] += v * xj;
+        }
+    }
+}
+
+/// Y = A X for a block of columns.
+fn csc_matmat_into(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
+    y.fill(0.0);
+    for c in 0..x.ncols() {
+        for j in 0..a.ncols() {
+            let xj = x[(j, c)];
+            if xj == 0.0 {
+                continue;
+            }
+            for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                y[(i, c)] += v * xj;
+            }
+        }
+    }
+}
+
+/// The lower-triangular union pattern of K and M, with maps from their
+/// entries to its slots, so that `K − σM` is filled without allocation.
+struct ShiftedMatrix {
+    symbolic: SymbolicSparseColMat<usize>,
+    values: Vec<f64>,
+    k_slot: Vec<usize>,
+    m_slot: Vec<usize>,
+    chol: SymbolicCholesky<usize>,
+}
+
+/// A numeric LDLᵀ factor of `K − σM` and its inertia.
+struct Factor {
+    shift: f64,
+    negatives: usize,
+    l_values: Vec<f64>,
+}
+
+impl ShiftedMatrix {
+    fn new(
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+    ) -> Result<Self, EigenError> {
+        let n = k.ncols();
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut row_idx = Vec::new();
+        let mut mark = vec![usize::MAX; n];
+        let mut rows = Vec::new();
+        for j in 0..n {
+            rows.clear();
+            for a in [k, m] {
+                for &i in a.row_idx_of_col_raw(j) {
+                    if i >= j && mark[i] != j {
+                        mark[i] = j;
+                        rows.push(i);
+                    }
+                }
+            }
+            if mark[j] != j {
+                rows.push(j);
+            }
+            rows.sort_unstable();
+            row_idx.extend_from_slice(&rows);
+            col_ptr[j + 1] = row_idx.len();
+        }
+        let slot_of = |a: SparseColMatRef<'_, usize, f64>| {
+            let mut s = Vec::new();
+            for j in 0..n {
+                let col = &row_idx[col_ptr[j]..col_ptr[j + 1]];
+                for &i in a.row_idx_of_col_raw(j) {
+                    if i >= j {
+                        let p = col.binary_search(&i).unwrap_or(0);
+                        s.push(col_ptr[j] + p);
+                    } else {
+                        s.push(usize::MAX);
+                    }
+                }
+            }
+            s
+        };
+        let k_slot = slot_of(k);
+        let m_slot = slot_of(m);
+        let nnz = row_idx.len();
+        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let chol = factorize_symbolic_cholesky(
+            symbolic.as_ref(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| EigenError::Symbolic(format!("{e:?}")))?;
+        Ok(Self {
+            symbolic,
+            values: vec![0.0; nnz],
+            k_slot,
+            m_slot,
+            chol,
+        })
+    }
+
+    fn fill(
+        &mut self,
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        sigma: f64,
+    ) {
+        self.values.iter_mut().for_each(|v| *v = 0.0);
+        let mut e = 0;
+        for j in 0..k.ncols() {
+            for &v in k.val_of_col(j) {
+                let s = self.k_slot[e];
+                if s != usize::MAX {
+                    self.values[s] += v;
+                }
+                e += 1;
+            }
+        }
+        e = 0;
+        for j in 0..m.ncols() {
+            for &v in m.val_of_col(j) {
+                let s = self.m_slot[e];
+                if s != usize::MAX {
+                    self.values[s] -= sigma * v;
+                }
+                e += 1;
+            }
+        }
+    }
+
+    /// Factor `K − σM`; if the factor fails or is inaccurate (σ too close to
+    /// an eigenvalue), move σ up slightly and retry.
+    fn factor(
+        &mut self,
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        sigma: f64,
+        stats: &mut EigenStats,
+    ) -> Result<Factor, EigenError> {
+        let n = k.ncols();
+        let mut shift = sigma;
+        let mut last_pivot = 0;
+        let step = 1e-7 * sigma.abs().max(1e-30);
+        for attempt in 0..4 {
+            self.fill(k, m, shift);
+            let mut l_values = vec![0.0; self.chol.len_val()];
+            let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
+            let mut mem = MemBuffer::new(
+                self.chol
+                    .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
+            );
+            stats.factorizations += 1;
+            let res = self.chol.factorize_numeric_ldlt(
+                &mut l_values,
+                a,
+                Side::Lower,
+                LdltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            );
+            match res {
+                Ok(_) => {
+                    let negatives = count_negative_pivots(&self.chol, &l_values);
+                    let f = Factor {
+                        shift,
+                        negatives,
+                        l_values,
+                    };
+                    if self.solve_check(k, m, &f) < 1e-6 {
+                        return Ok(f);
+                    }
+                    last_pivot = n;
+                }
+                Err(e) => {
+                    let faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } = e;
+                    last_pivot = index;
+                }
+            }
+            shift = sigma + step * 10f64.powi(attempt);
+        }
+        Err(EigenError::Factorization {
+            shift,
+            pivot: last_pivot,
+        })
+    }
+
+    /// Relative residual of one solve with a fixed right-hand side.
+    fn solve_check(
+        &self,
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        f: &Factor,
+    ) -> f64 {
+        let n = k.ncols();
+        let mut rng = SplitMix(0x005e_ed0f_c10c);
+        let rhs: Vec<f64> = (0..n).map(|_| rng.next_signed()).collect();
+        let mut x = Mat::<f64>::zeros(n, 1);
+        for i in 0..n {
+            x[(i, 0)] = rhs[i];
+        }
+        self.solve_in_place(f, x.as_mut());
+        let xs: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
+        let mut kx = vec![0.0; n];
+        let mut mx = vec![0.0; n];
+        csc_matvec_into(k, &xs, &mut kx);
+        csc_matvec_into(m, &xs, &mut mx);
+        let r: f64 = (0..n)
+            .map(|i| (kx[i] - f.shift * mx[i] - rhs[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let r = r / norm(&rhs);
+        if r.is_finite() {
+            r
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    fn solve_in_place(&self, f: &Factor, rhs: MatMut<'_, f64>) {
+        let ncols = rhs.ncols();
+        let ldlt = LdltRef::new(&self.chol, &f.l_values);
+        let mut mem = MemBuffer::new(self.chol.solve_in_place_scratch::<f64>(ncols, Par::Seq));
+        ldlt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut mem));
+    }
+}
+
+/// Number of negative entries of D in `L D Lᵀ`.
+fn count_negative_pivots(chol: &SymbolicCholesky<usize>, l_values: &[f64]) -> usize {
+    match chol.raw() {
+        SymbolicCholeskyRaw::Simplicial(s) => {
+            let f = s.factor();
+            (0..f.ncols())
+                .filter(|&j| {
+                    let r = f.col_range(j);
+                    f.row_idx()[r.clone()]
+                        .iter()
+                        .zip(&l_values[r])
+                        .any(|(&i, &v)| i == j && v < 0.0)
+                })
+                .count()
+        }
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let l = SupernodalLdltRef::new(s, l_values);
+            let mut c = 0;
+            for sn in 0..s.n_supernodes() {
+                let node = l.supernode(sn).val();
+                for d in 0..node.ncols() {
+                    if node[(d, d)] < 0.0 {
+                        c += 1;
+                    }
+                }
+            }
+            c
+        }
+    }
+}
+
+/// Locked (converged) eigenpairs, M-orthonormal.
+struct Locked {
+    vectors: Mat<f64>,
+    values: Vec<f64>,
+    count: usize,
+}
+
+impl Locked {
+    fn new(n: usize, cap: usize) -> Self {
+        Self {
+            vectors: Mat::zeros(n, cap.min(n)),
+            values: Vec::new(),
+            count: 0,
+        }
+    }
+
+    fn push(&mut self, value: f64, v: faer::ColRef<'_, f64>) {
+        if self.count == self.vectors.ncols() {
+            let n = self.vectors.nrows();
+            let cap = (2 * self.count).max(8).min(n).max(self.count + 1);
+            let mut grown = Mat::zeros(n, cap);
+            grown
+                .as_mut()
+                .subcols_mut(0, self.count)
+                .copy_from(self.vectors.as_ref().subcols(0, self.count));
+            self.vectors = grown;
+        }
+        self.vectors.col_mut(self.count).copy_from(v);
+        self.values.push(value);
+        self.count += 1;
+    }
+
+    fn view(&self) -> MatRef<'_, f64> {
+        self.vectors.as_ref().subcols(0, self.count)
+    }
+
+    fn max_eigenvalue(&self) -> Option<f64> {
+        self.values.iter().copied().reduce(f64::max)
+    }
+
+    fn count_below(&self, x: f64) -> usize {
+        self.values.iter().filter(|&&v| v < x).count()
+    }
+
+    fn sorted_eigenvalues(&self) -> Vec<f64> {
+        let mut v = self.values.clone();
+        v.sort_by(f64::total_cmp);
+        v
+    }
+}
+
+/// Deterministic pseudo-random numbers for start and restart vectors.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_signed(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// Workspace of the block Lanczos iteration (allocated once per solve).
+struct Lanczos {
+    b: usize,
+    max_basis: usize,
+    /// Lanczos basis, M-orthonormal columns (`max_basis + b` of them).
+    q: Mat<f64>,
+    /// Projected matrix H = Qᵀ M OP Q (block tridiagonal up to roundoff).
+    h: Mat<f64>,
+    r: Mat<f64>,
+    mr: Mat<f64>,
+    coef: Mat<f64>,
+    x: Vec<f64>,
+    mx: Vec<f64>,
+    rng: SplitMix,
+}
+
+impl Lanczos {
+    fn new(n: usize, b: usize, max_basis: usize) -> Self {
+        let max_basis = (max_basis.max(2 * b) / b) * b;
+        let cols = max_basis + b;
+        Self {
+            b,
+            max_basis,
+            q: Mat::zeros(n, cols),
+            h: Mat::zeros(cols, cols),
+            r: Mat::zeros(n, b),
+            mr: Mat::zeros(n, b),
+            coef: Mat::zeros(cols, b),
+            x: vec![0.0; n],
+            mx: vec![0.0; n],
+            rng: SplitMix(0x00c1_0ec0_1d5e_ed00),
+        }
+    }
+
+    /// Orthogonalise the block `r` against the locked vectors and the first
+    /// `kk` basis columns (classical Gram–Schmidt in the M-inner product,
+    /// two passes); the coefficients against the basis are added to
+    /// `h[0..kk, hcol..hcol+b]` if `hcol` is given.
+    fn orthogonalise(
+        &mut self,
+        m: SparseColMatRef<'_, usize, f64>,
+        locked: MatRef<'_, f64>,
+        kk: usize,
+        hcol: Option<usize>,
+    ) {
+        let b = self.b;
+        for _pass in 0..2 {
+            csc_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
+            if locked.ncols() > 0 {
+                let mut cl = Mat::<f64>::zeros(locked.ncols(), b);
+                matmul(
+                    cl.as_mut(),
+                    Accum::Replace,
+                    locked.transpose(),
+                    self.mr.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                matmul(
+                    self.r.as_mut(),
+                    Accum::Add,
+                    locked,
+                    cl.as_ref(),
+                    -1.0,
+                    Par::Seq,
+                );
+            }
+            if kk > 0 {
+                let qk = self.q.as_ref().subcols(0, kk);
+                matmul(
+                    self.coef.as_mut().subrows_mut(0, kk),
+                    Accum::Replace,
+                    qk.transpose(),
+                    self.mr.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                matmul(
+                    self.r.as_mut(),
+                    Accum::Add,
+                    qk,
+                    self.coef.as_ref().subrows(0, kk),
+                    -1.0,
+                    Par::Seq,
+                );
+                if let Some(hc) = hcol {
+                    for c in 0..b {
+                        for i in 0..kk {
+                            self.h[(i, hc + c)] += self.coef[(i, c)];
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// M-orthonormalise the block `r` (already orthogonal to the basis
+    /// before column `kk` and to the locked vectors) into basis columns
+    /// `kk..kk+b`; the triangular factor goes to `h[kk.., hcol..]`. A column
+    /// that vanishes (invariant subspace reached) is replaced by a fresh
+    /// random vector orthogonal to everything, with a zero coupling.
+    fn normalise_block(
+        &mut self,
+        m: SparseColMatRef<'_, usize, f64>,
+        locked: MatRef<'_, f64>,
+        kk: usize,
+        hcol: Option<usize>,
+        ref_norms: &[f64],
+    ) {
+        let n = self.q.nrows();
+        for (a, &ref_norm) in ref_norms.iter().enumerate().take(self.b) {
+            for i in 0..n {
+                self.x[i] = self.r[(i, a)];
+            }
+            for _pass in 0..2 {
+                csc_matvec_into(m, &self.x, &mut self.mx);
+                for p in 0..a {
+                    let c: f64 = (0..n).map(|i| self.q[(i, kk + p)] * self.mx[i]).sum();
+                    for i in 0..n {
+                        self.x[i] -= c * self.q[(i, kk + p)];
+                    }
+                    if let Some(hc) = hcol {
+                        self.h[(kk + p, hc + a)] += c;
+                    }
+                }
+            }
+            csc_matvec_into(m, &self.x, &mut self.mx);
+            let nr = dot(&self.x, &self.mx).max(0.0).sqrt();
+            if nr > 1e-10 * ref_norm && nr > 0.0 {
+                for i in 0..n {
+                    self.q[(i, kk + a)] = self.x[i] / nr;
+                }
+                if let Some(hc) = hcol {
+                    self.h[(kk + a, hc + a)] += nr;
+                }
+            } else {
+                for i in 0..n {
+                    self.x[i] = self.rng.next_signed();
+                }
+                for _pass in 0..2 {
+                    csc_matvec_into(m, &self.x, &mut self.mx);
+                    let against = locked
+                        .col_iter()
+                        .chain(self.q.as_ref().subcols(0, kk + a).col_iter());
+                    for v in against {
+                        let c: f64 = (0..n).map(|i| v[i] * self.mx[i]).sum();
+                        for i in 0..n {
+                            self.x[i] -= c * v[i];
+                        }
+                    }
+                }
+                csc_matvec_into(m, &self.x, &mut self.mx);
+                let nx = dot(&self.x, &self.mx).max(0.0).sqrt();
+                let s = if nx > 1e-12 { 1.0 / nx } else { 0.0 };
+                for i in 0..n {
+                    self.q[(i, kk + a)] = self.x[i] * s;
+                }
+            }
+        }
+    }
+
+    /// One Lanczos run at the factor's shift. Locks every converged Ritz
+    /// pair whose eigenvalue passes `accept`, stopping when `wanted` such
+    /// pairs have converged or the basis is full; returns how many it locked.
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &mut self,
+        m: SparseColMatRef<'_, usize, f64>,
+        sm: &ShiftedMatrix,
+        fac: &Factor,
+        locked: &mut Locked,
+        wanted: usize,
+        tol: f64,
+        accept: &dyn Fn(f64) -> bool,
+        stats: &mut EigenStats,
+    ) -> Result<usize, EigenError> {
+        let n = self.q.nrows();
+        let b = self.b;
+        let room = n.saturating_sub(locked.count);
+        if room < b {
+            return Err(EigenError::TooSmall {
+                n,
+                locked: locked.count,
+                block: b,
+            });
+        }
+        let max_basis = (self.max_basis.min(room) / b) * b;
+        self.h.fill(0.0);
+
+        // Start block: OP applied to fixed pseudo-random vectors, which
+        // removes components along M's null space.
+        for c in 0..b {
+            for i in 0..n {
+                self.r[(i, c)] = self.rng.next_signed();
+            }
+        }
+        self.apply_op(m, sm, fac, stats);
+        self.orthogonalise(m, locked.view(), 0, None);
+        csc_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
+        let refs = m_norms(self.r.as_ref(), self.mr.as_ref());
+        self.normalise_block(m, locked.view(), 0, None, &refs);
+
+        let mut kk = 0; // basis columns whose OP image is projected into H
+        let mut next_check = 4 * b;
+        loop {
+            for c in 0..b {
+                for i in 0..n {
+                    self.r[(i, c)] = self.q[(i, kk + c)];
+                }
+            }
+            self.apply_op(m, sm, fac, stats);
+            csc_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
+            let refs = m_norms(self.r.as_ref(), self.mr.as_ref());
+            self.orthogonalise(m, locked.view(), kk + b, Some(kk));
+            self.normalise_block(m, locked.view(), kk + b, Some(kk), &refs);
+            kk += b;
+            stats.block_steps += 1;
+            let full = kk >= max_basis;
+            if kk >= next_check || full {
+                next_check = (kk as f64 * 1.15) as usize + b;
+                let (theta, u, res) = self.projected(kk, fac.shift)?;
+                let converged = |i: usize| theta[i] != 0.0 && res[i] <= tol * theta[i].abs();
+                let n_acc = (0..kk)
+                    .filter(|&i| converged(i) && accept(fac.shift + 1.0 / theta[i]))
+                    .count();
+                if n_acc >= wanted || full {
+                    let qk = self.q.as_ref().subcols(0, kk);
+                    let mut y = Mat::<f64>::zeros(n, 1);
+                    let mut added = 0;
+                    for i in (0..kk).rev() {
+                        let l = fac.shift + 1.0 / theta[i];
+                        if !converged(i) || !accept(l) {
+                            continue;
+                        }
+                        matmul(
+                            y.as_mut(),
+                            Accum::Replace,
+                            qk,
+                            u.as_ref().subcols(i, 1),
+                            1.0,
+                            Par::Seq,
+                        );
+                        locked.push(l, y.col(0));
+                        added += 1;
+                    }
+                    return Ok(added);
+                }
+            }
+        }
+    }
+
+    /// r ← OP r = (K − σM)⁻¹ M r.
+    fn apply_op(
+        &mut self,
+        m: SparseColMatRef<'_, usize, f64>,
+        sm: &ShiftedMatrix,
+        fac: &Factor,
+        stats: &mut EigenStats,
+    ) {
+        csc_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
+        self.r.copy_from(&self.mr);
+        sm.solve_in_place(fac, self.r.as_mut());
+        stats.operator_columns += self.b;
+    }
+
+    /// Eigen decomposition of the symmetrised `kk`-column projection and
+    /// the residual norm ‖B_{k+1} Eₖᵀ sᵢ‖ of every Ritz pair.
+    #[allow(clippy::type_complexity)]
+    fn projected(
+        &self,
+        kk: usize,
+        shift: f64,
+    ) -> Result<(Vec<f64>, Mat<f64>, Vec<f64>), EigenError> {
+        let b = self.b;
+        let t = Mat::<f64>::from_fn(kk, kk, |i, j| 0.5 * (self.h[(i, j)] + self.h[(j, i)]));
+        let evd = t
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|_| EigenError::Projected { shift, size: kk })?;
+        let s = evd.S().column_vector();
+        let u = evd.U().to_owned();
+        let theta: Vec<f64> = (0..kk).map(|i| s[i]).collect();
+        let res: Vec<f64> = (0..kk)
+            .map(|i| {
+                let mut acc = 0.0;
+                for r in 0..b {
+                    let mut v = 0.0;
+                    for c in 0..b {
+                        v += self.h[(kk + r, kk - b + c)] * u[(kk - b + c, i)];
+                    }
+                    acc += v * v;
+                }
+                acc.sqrt()
+            })
+            .collect();
+        Ok((theta, u, res))
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn m_norms(r: MatRef<'_, f64>, mr: MatRef<'_, f64>) -> Vec<f64> {
+    (0..r.ncols())
+        .map(|c| {
+            (0..r.nrows())
+                .map(|i| r[(i, c)] * mr[(i, c)])
+                .sum::<f64>()
+                .max(0.0)
+                .sqrt()
+        })
+        .collect()
+}
