@@ -34,6 +34,16 @@ pub struct Element {
     pub id: u64,
 }
 
+/// A two-node line element (edge rings in Gmsh files); kept so that a
+/// mesh written back to Gmsh keeps its rings as curves.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LineElement {
+    /// Node indices into [`Mesh::nodes`].
+    pub nodes: [usize; 2],
+    /// The element's id in the source file.
+    pub id: u64,
+}
+
 /// A named set of nodes and elements (a Gmsh physical group, a NASTRAN SET
 /// or SPC1 set).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -93,6 +103,8 @@ pub struct Mesh {
     /// The file's id of each node, parallel to `nodes`.
     pub node_ids: Vec<u64>,
     pub elements: Vec<Element>,
+    /// Line elements (not part of the shell model; they define groups).
+    pub lines: Vec<LineElement>,
     /// Named groups, by name (Gmsh physical names; NASTRAN sets as `set<id>`).
     pub groups: BTreeMap<String, Group>,
     pub rbe2: Vec<Rbe2>,
@@ -103,4 +115,6 @@ pub struct Mesh {
     pub source: Option<PathBuf>,
 }
 
+pub mod classify;
 pub mod eigen;
+pub mod mesh;

@@ -1,0 +1,390 @@
+//! Names the modes of a cylindrical shell by their circumferential
+//! wavenumber n and axial half-wave count m.
+//!
+//! In a cylindrical frame about the given axis each node's translation is
+//! split into radial u_r, tangential u_θ and axial u_x parts. Nodes are
+//! grouped into rings of equal axial coordinate; on each ring the complex
+//! Fourier coefficients Cₙ = ∫ u e^{−inθ} dθ (trapezoid weights, so uneven
+//! spacing is allowed) are taken for n = 0 … ⌊ring size / 2⌋. The dominant
+//! harmonic is the n with the largest Σ_rings Σ_components |Cₙ|²
+//! (amplitude-normalised). Kind: n = 0 torsional, axial or radial
+//! (breathing n = 0) by the dominant component; n = 1 bending; n ≥ 2 shell
+//! (breathing). m: the dominant component's ring coefficients are turned
+//! into a real axial profile (common phase φ = ½ arg Σ Cⱼ²) and fitted by
+//! correlation against sin(kπs/L) and cos(kπs/L), k ≤ rings; m is the best k
+//! (number of half-waves along the tube, for either end condition).
+
+use faer::MatRef;
+
+/// Errors of the classification.
+#[derive(Debug, thiserror::Error)]
+pub enum ClassifyError {
+    #[error("mode shape has {got} entries, expected 6 per node = {want}")]
+    ShapeLength { got: usize, want: usize },
+    #[error("cylinder axis {0:?} has zero length")]
+    Axis([f64; 3]),
+    #[error("only {0} rings of at least 3 nodes found about the axis: not a tube mesh")]
+    NoRings(usize),
+    #[error("{shapes} mode shapes but {freqs} frequencies")]
+    Count { shapes: usize, freqs: usize },
+}
+
+/// The cylinder's axis: a point on it and its direction (any length).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cylinder {
+    pub origin: [f64; 3],
+    pub axis: [f64; 3],
+}
+
+/// What a mode is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModeKind {
+    /// n = 0, tangential motion.
+    Torsional,
+    /// n = 0, axial motion.
+    Axial,
+    /// n = 0, radial motion (breathing n = 0).
+    Radial,
+    /// n = 1.
+    Bending,
+    /// n ≥ 2 (breathing / shell modes that radiate clonk).
+    Shell,
+}
+
+/// Displacement component.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Component {
+    Radial,
+    Tangential,
+    Axial,
+}
+
+/// The classification of one mode shape.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModeClass {
+    pub kind: ModeKind,
+    /// Circumferential wavenumber.
+    pub n: usize,
+    /// Axial half-waves.
+    pub m: usize,
+    /// Share of the dominant harmonic in the total harmonic content (0–1).
+    pub purity: f64,
+    /// Correlation of the axial profile with the fitted sine/cosine (0–1).
+    pub fit: f64,
+    /// Component that carries the dominant harmonic.
+    pub component: Component,
+}
+
+/// A classified mode in a list, with its degenerate partner if any.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClassifiedMode {
+    pub index: usize,
+    /// Hz.
+    pub frequency: f64,
+    pub class: ModeClass,
+    /// Index of the other member of a degenerate pair (same kind, n, m,
+    /// frequency within the tolerance).
+    pub partner: Option<usize>,
+}
+
+struct Frame {
+    o: [f64; 3],
+    a: [f64; 3],
+    e1: [f64; 3],
+    e2: [f64; 3],
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+impl Frame {
+    fn new(c: &Cylinder) -> Result<Self, ClassifyError> {
+        let l = dot(c.axis, c.axis).sqrt();
+        if l == 0.0 || !l.is_finite() {
+            return Err(ClassifyError::Axis(c.axis));
+        }
+        let a = c.axis.map(|v| v / l);
+        let trial = if a[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let e1 = cross(a, trial);
+        let n1 = dot(e1, e1).sqrt();
+        let e1 = e1.map(|v| v / n1);
+        let e2 = cross(a, e1);
+        Ok(Self {
+            o: c.origin,
+            a,
+            e1,
+            e2,
+        })
+    }
+}
+
+/// One ring: axial coordinate and (node, θ, trapezoid weight) by θ.
+type Ring = (f64, Vec<(usize, f64, f64)>);
+
+/// Ring geometry shared by all modes of one mesh.
+struct Rings {
+    /// Per ring: axial coordinate and (node, θ, trapezoid weight) sorted by θ.
+    rings: Vec<Ring>,
+    /// Per node: (e_r, e_θ).
+    basis: Vec<([f64; 3], [f64; 3])>,
+    frame: Frame,
+}
+
+impl Rings {
+    fn new(nodes: &[[f64; 3]], cyl: &Cylinder) -> Result<Self, ClassifyError> {
+        let frame = Frame::new(cyl)?;
+        let mut pts = Vec::with_capacity(nodes.len());
+        let mut basis = vec![([0.0; 3], [0.0; 3]); nodes.len()];
+        let mut radii = Vec::new();
+        for (i, p) in nodes.iter().enumerate() {
+            let d = [p[0] - frame.o[0], p[1] - frame.o[1], p[2] - frame.o[2]];
+            let s = dot(d, frame.a);
+            let rho = [
+                d[0] - s * frame.a[0],
+                d[1] - s * frame.a[1],
+                d[2] - s * frame.a[2],
+            ];
+            let r = dot(rho, rho).sqrt();
+            let theta = dot(rho, frame.e2).atan2(dot(rho, frame.e1));
+            if r > 0.0 {
+                let er = rho.map(|v| v / r);
+                basis[i] = (er, cross(frame.a, er));
+            }
+            radii.push(r);
+            pts.push((s, r, theta, i));
+        }
+        let mut sorted = radii.clone();
+        sorted.sort_by(f64::total_cmp);
+        let rmed = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+        let smin = pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+        let smax = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+        let tol = 1e-6 * (smax - smin).max(rmed);
+        pts.retain(|p| p.1 > 0.5 * rmed);
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut rings: Vec<Ring> = Vec::new();
+        let mut start = 0;
+        while start < pts.len() {
+            let mut end = start + 1;
+            while end < pts.len() && pts[end].0 - pts[start].0 <= tol {
+                end += 1;
+            }
+            if end - start >= 3 {
+                let mut ring: Vec<(usize, f64, f64)> =
+                    pts[start..end].iter().map(|p| (p.3, p.2, 0.0)).collect();
+                ring.sort_by(|a, b| a.1.total_cmp(&b.1));
+                let k = ring.len();
+                let two_pi = 2.0 * std::f64::consts::PI;
+                for q in 0..k {
+                    let prev = ring[(q + k - 1) % k].1 - if q == 0 { two_pi } else { 0.0 };
+                    let next = ring[(q + 1) % k].1 + if q + 1 == k { two_pi } else { 0.0 };
+                    ring[q].2 = 0.5 * (next - prev);
+                }
+                let s = pts[start..end].iter().map(|p| p.0).sum::<f64>() / (end - start) as f64;
+                rings.push((s, ring));
+            }
+            start = end;
+        }
+        if rings.len() < 2 {
+            return Err(ClassifyError::NoRings(rings.len()));
+        }
+        Ok(Self {
+            rings,
+            basis,
+            frame,
+        })
+    }
+
+    fn max_harmonic(&self) -> usize {
+        self.rings.iter().map(|r| r.1.len() / 2).min().unwrap_or(0)
+    }
+
+    fn classify(&self, shape: &[f64]) -> Result<ModeClass, ClassifyError> {
+        let nn = self.basis.len();
+        if shape.len() != 6 * nn {
+            return Err(ClassifyError::ShapeLength {
+                got: shape.len(),
+                want: 6 * nn,
+            });
+        }
+        let nmax = self.max_harmonic();
+        let nr = self.rings.len();
+        // coef[ring][n][component] = (re, im), amplitude-normalised.
+        let mut coef = vec![vec![[(0.0, 0.0); 3]; nmax + 1]; nr];
+        for (ri, (_, ring)) in self.rings.iter().enumerate() {
+            for &(node, theta, w) in ring {
+                let u = [shape[6 * node], shape[6 * node + 1], shape[6 * node + 2]];
+                let (er, et) = self.basis[node];
+                let comp = [dot(u, er), dot(u, et), dot(u, self.frame.a)];
+                for (n, c) in coef[ri].iter_mut().enumerate() {
+                    let (sn, cs) = (n as f64 * theta).sin_cos();
+                    let norm = if n == 0 { 0.5 } else { 1.0 } / std::f64::consts::PI;
+                    for k in 0..3 {
+                        c[k].0 += norm * w * comp[k] * cs;
+                        c[k].1 -= norm * w * comp[k] * sn;
+                    }
+                }
+            }
+        }
+        let power = |n: usize, k: usize| -> f64 {
+            coef.iter()
+                .map(|c| c[n][k].0 * c[n][k].0 + c[n][k].1 * c[n][k].1)
+                .sum()
+        };
+        let mut best = (0, 0.0);
+        let mut total = 0.0;
+        for n in 0..=nmax {
+            let p: f64 = (0..3).map(|k| power(n, k)).sum();
+            total += p;
+            if p > best.1 {
+                best = (n, p);
+            }
+        }
+        let n = best.0;
+        let comp_power = [power(n, 0), power(n, 1), power(n, 2)];
+        let k = (0..3)
+            .max_by(|&a, &b| comp_power[a].total_cmp(&comp_power[b]))
+            .unwrap_or(0);
+        let component = [Component::Radial, Component::Tangential, Component::Axial][k];
+        let kind = match (n, component) {
+            (0, Component::Tangential) => ModeKind::Torsional,
+            (0, Component::Axial) => ModeKind::Axial,
+            (0, Component::Radial) => ModeKind::Radial,
+            (1, _) => ModeKind::Bending,
+            _ => ModeKind::Shell,
+        };
+        // Real axial profile with a common phase.
+        let (mut sr, mut si) = (0.0, 0.0);
+        for c in &coef {
+            let (a, b) = c[n][k];
+            sr += a * a - b * b;
+            si += 2.0 * a * b;
+        }
+        let phi = 0.5 * si.atan2(sr);
+        let (sp, cp) = phi.sin_cos();
+        let profile: Vec<f64> = coef
+            .iter()
+            .map(|c| c[n][k].0 * cp + c[n][k].1 * sp)
+            .collect();
+        let s0 = self.rings[0].0;
+        let len = self.rings[nr - 1].0 - s0;
+        let pn = profile.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut fit = (0, 0.0);
+        for m in 0..nr {
+            for family in 0..2 {
+                if family == 0 && m == 0 {
+                    continue;
+                }
+                let f: Vec<f64> = self
+                    .rings
+                    .iter()
+                    .map(|r| {
+                        let t = m as f64 * std::f64::consts::PI * (r.0 - s0) / len;
+                        if family == 0 {
+                            t.sin()
+                        } else {
+                            t.cos()
+                        }
+                    })
+                    .collect();
+                let fnorm = f.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if fnorm < 1e-9 {
+                    continue;
+                }
+                let c = profile
+                    .iter()
+                    .zip(&f)
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+                    .abs()
+                    / (pn * fnorm).max(f64::MIN_POSITIVE);
+                if c > fit.1 + 1e-9 {
+                    fit = (m, c);
+                }
+            }
+        }
+        Ok(ModeClass {
+            kind,
+            n,
+            m: fit.0,
+            purity: if total > 0.0 { best.1 / total } else { 0.0 },
+            fit: fit.1,
+            component,
+        })
+    }
+}
+
+/// Classify one mode shape (6 DOF per node, `ux uy uz rx ry rz`) on the
+/// mesh `nodes` about the cylinder `cyl`. Nodes well inside the tube
+/// (radius below half the median, e.g. RBE2 masters) are ignored.
+pub fn classify(
+    nodes: &[[f64; 3]],
+    cyl: &Cylinder,
+    shape: &[f64],
+) -> Result<ModeClass, ClassifyError> {
+    Rings::new(nodes, cyl)?.classify(shape)
+}
+
+/// Classify every column of `shapes` (frequencies in Hz, ascending) and
+/// pair degenerate modes: same kind, n ≥ 1 and m, frequencies within
+/// `rel_tol` relative.
+pub fn classify_all(
+    nodes: &[[f64; 3]],
+    cyl: &Cylinder,
+    frequencies: &[f64],
+    shapes: MatRef<'_, f64>,
+    rel_tol: f64,
+) -> Result<Vec<ClassifiedMode>, ClassifyError> {
+    if shapes.ncols() != frequencies.len() {
+        return Err(ClassifyError::Count {
+            shapes: shapes.ncols(),
+            freqs: frequencies.len(),
+        });
+    }
+    let rings = Rings::new(nodes, cyl)?;
+    let mut col = vec![0.0; shapes.nrows()];
+    let mut out = Vec::with_capacity(frequencies.len());
+    for (j, &f) in frequencies.iter().enumerate() {
+        for (i, c) in col.iter_mut().enumerate() {
+            *c = shapes[(i, j)];
+        }
+        out.push(ClassifiedMode {
+            index: j,
+            frequency: f,
+            class: rings.classify(&col)?,
+            partner: None,
+        });
+    }
+    for i in 0..out.len() {
+        if out[i].partner.is_some() || out[i].class.n == 0 {
+            continue;
+        }
+        for j in i + 1..out.len() {
+            let (a, b) = (out[i], out[j]);
+            if b.partner.is_none()
+                && a.class.kind == b.class.kind
+                && a.class.n == b.class.n
+                && a.class.m == b.class.m
+                && (a.frequency - b.frequency).abs()
+                    <= rel_tol * a.frequency.abs().max(b.frequency.abs())
+            {
+                out[i].partner = Some(j);
+                out[j].partner = Some(i);
+                break;
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,123 @@
+//! Structured quadrilateral mesh of a thin tube on its mean surface.
+//!
+//! Axis along x from x = 0 to x = L; ring j (0..=along) at x = j L / along,
+//! node i of a ring at θ = 2π i / around, position (x, R cos θ, R sin θ);
+//! node index j·around + i, node id index + 1. Quad corners run
+//! (j, i), (j, i+1), (j+1, i+1), (j+1, i), so the element normal
+//! (n₁ − n₀) × (n₃ − n₀) = e_θ × e_x = e_r points outward.
+
+use super::MeshError;
+use crate::{Element, ElementKind, Group, LineElement, Mesh, Rbe2};
+
+/// What to generate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TubeSpec {
+    /// Mean radius (m).
+    pub radius: f64,
+    /// Length (m).
+    pub length: f64,
+    /// Elements around the circumference (≥ 3).
+    pub around: usize,
+    /// Elements along the axis (≥ 1).
+    pub along: usize,
+    /// Add a master node at each ring centre, groups `end_a_centre` and
+    /// `end_b_centre`, and RBE2 ties ring → centre.
+    pub centre_nodes: bool,
+}
+
+impl TubeSpec {
+    pub fn new(radius: f64, length: f64, around: usize, along: usize) -> Self {
+        Self {
+            radius,
+            length,
+            around,
+            along,
+            centre_nodes: false,
+        }
+    }
+}
+
+/// Generate the tube mesh: groups `wall` (all quads and their nodes),
+/// `end_a` (ring at x = 0) and `end_b` (ring at x = L), the rings also as
+/// line elements in [`Mesh::lines`]. Element property 1.
+pub fn generate(spec: &TubeSpec) -> Result<Mesh, MeshError> {
+    let TubeSpec {
+        radius,
+        length,
+        around,
+        along,
+        centre_nodes,
+    } = *spec;
+    if !(radius > 0.0 && radius.is_finite() && length > 0.0 && length.is_finite()) {
+        return Err(MeshError::Spec(format!(
+            "radius {radius} m and length {length} m must be positive and finite"
+        )));
+    }
+    if around < 3 || along < 1 {
+        return Err(MeshError::Spec(format!(
+            "needs at least 3 elements around and 1 along, got {around} and {along}"
+        )));
+    }
+    let mut mesh = Mesh::default();
+    let node = |j: usize, i: usize| j * around + (i % around);
+    for j in 0..=along {
+        let x = length * j as f64 / along as f64;
+        for i in 0..around {
+            let t = 2.0 * std::f64::consts::PI * i as f64 / around as f64;
+            mesh.nodes.push([x, radius * t.cos(), radius * t.sin()]);
+        }
+    }
+    let mut wall = Group::default();
+    for j in 0..along {
+        for i in 0..around {
+            wall.elements.push(mesh.elements.len());
+            mesh.elements.push(Element {
+                kind: ElementKind::Quad4,
+                nodes: [
+                    node(j, i),
+                    node(j, i + 1),
+                    node(j + 1, i + 1),
+                    node(j + 1, i),
+                ],
+                property: 1,
+                id: mesh.elements.len() as u64 + 1,
+            });
+        }
+    }
+    wall.nodes = (0..mesh.nodes.len()).collect();
+    let mut next_id = mesh.elements.len() as u64 + 1;
+    for (name, j) in [("end_a", 0), ("end_b", along)] {
+        let mut g = Group::default();
+        for i in 0..around {
+            g.nodes.push(node(j, i));
+            mesh.lines.push(LineElement {
+                nodes: [node(j, i), node(j, i + 1)],
+                id: next_id,
+            });
+            next_id += 1;
+        }
+        mesh.groups.insert(name.to_string(), g);
+    }
+    mesh.groups.insert("wall".into(), wall);
+    if centre_nodes {
+        for (k, (name, j)) in [("end_a", 0), ("end_b", along)].into_iter().enumerate() {
+            let c = mesh.nodes.len();
+            mesh.nodes
+                .push([length * j as f64 / along as f64, 0.0, 0.0]);
+            mesh.groups.insert(
+                format!("{name}_centre"),
+                Group {
+                    nodes: vec![c],
+                    elements: Vec::new(),
+                },
+            );
+            mesh.rbe2.push(Rbe2 {
+                id: k as u64 + 1,
+                master: c,
+                slaves: (0..around).map(|i| node(j, i)).collect(),
+            });
+        }
+    }
+    mesh.node_ids = (1..=mesh.nodes.len() as u64).collect();
+    Ok(mesh)
+}

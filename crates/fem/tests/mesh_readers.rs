@@ -1,0 +1,333 @@
+//! Mesh readers, writer and tube generator.
+//!
+//! Reference: the fixture files themselves (tests/fixtures/*), written by
+//! hand from the Gmsh MSH 4.1 / 2.2 format description in the Gmsh
+//! reference manual (sec. "MSH file format") and the MSC Nastran Quick
+//! Reference Guide bulk data entries GRID, CQUAD4, CTRIA3, PSHELL, MAT1,
+//! RBE2, SPC1, SET1 (field layout, continuations, implicit exponents).
+//! Every expected count and coordinate below is read off the fixture text
+//! (quoted next to the assertion). Coordinates are compared exactly where
+//! the text holds a decimal that parses to the same f64, otherwise to
+//! 1e-15 m; the tube generator's radii to 1e-15 relative (a few ulps of
+//! R cos θ, R sin θ). Error messages are compared as whole strings.
+
+use std::path::{Path, PathBuf};
+
+use clonk_fem::mesh::{self, gmsh, nastran, tube, MeshError};
+use clonk_fem::{ElementKind, Mesh};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
+}
+
+/// The strip of both Gmsh fixtures: 7 nodes, quads (1 2 5 4), (2 3 6 5),
+/// triangle (3 7 6); "skin" = all shells, "bottom" = lines 1-2, 2-3,
+/// "tip" = point 7; node 5 at (1, 1, 0.25), node 7 at (3, 0.5, 0).
+fn check_gmsh_strip(m: &Mesh) {
+    assert_eq!(m.nodes.len(), 7);
+    assert_eq!(m.elements.len(), 3);
+    assert_eq!(m.lines.len(), 2);
+    let i5 = m.node_ids.iter().position(|&id| id == 5).unwrap();
+    assert_eq!(m.nodes[i5], [1.0, 1.0, 0.25]);
+    let i7 = m.node_ids.iter().position(|&id| id == 7).unwrap();
+    assert_eq!(m.nodes[i7], [3.0, 0.5, 0.0]);
+    let ids = |e: usize, k: usize| -> Vec<u64> {
+        m.elements[e].nodes[..k]
+            .iter()
+            .map(|&i| m.node_ids[i])
+            .collect()
+    };
+    assert_eq!(m.elements[0].kind, ElementKind::Quad4);
+    assert_eq!(ids(0, 4), vec![1, 2, 5, 4]);
+    assert_eq!(ids(1, 4), vec![2, 3, 6, 5]);
+    assert_eq!(m.elements[2].kind, ElementKind::Tri3);
+    assert_eq!(ids(2, 3), vec![3, 7, 6]);
+    assert!(m.elements.iter().all(|e| e.property == 1));
+    let names: Vec<&str> = m.groups.keys().map(|s| s.as_str()).collect();
+    assert_eq!(names, vec!["bottom", "skin", "tip"]);
+    let gids = |g: &str| -> Vec<u64> { m.groups[g].nodes.iter().map(|&i| m.node_ids[i]).collect() };
+    assert_eq!(gids("skin"), vec![1, 2, 3, 4, 5, 6, 7]);
+    assert_eq!(m.groups["skin"].elements, vec![0, 1, 2]);
+    assert_eq!(gids("bottom"), vec![1, 2, 3]);
+    assert!(m.groups["bottom"].elements.is_empty());
+    assert_eq!(gids("tip"), vec![7]);
+}
+
+#[test]
+fn gmsh_41_fixture() {
+    let m = mesh::read(&fixture("strip41.msh")).unwrap();
+    check_gmsh_strip(&m);
+}
+
+#[test]
+fn gmsh_22_fixture() {
+    let m = mesh::read(&fixture("strip22.msh")).unwrap();
+    check_gmsh_strip(&m);
+}
+
+/// Both NASTRAN fixtures: GRIDs 1-7 and 100; node 5 at z = "1.5-1" = 0.15
+/// (small) or "0.15" (free); CQUAD4 1 (1 2 5 4), 2 (2 3 6 5), CTRIA3 3
+/// (3 7 6), PID 10; PSHELL 10: MID 1, T = 1.65e-3 m; MAT1 1: E = 2.1e11 Pa,
+/// NU = 0.3, RHO = 7850 kg/m³; RBE2 20: GN 100, slaves 1-7 across a
+/// continuation; SPC1 1: 123456 on 1, 4; SET1 2: 1 THRU 3; SET1 3: 4 5 6 7
+/// 1 2 3 and 100 on a blank continuation.
+fn check_nastran_strip(m: &Mesh, extra_grids: usize) {
+    assert_eq!(m.nodes.len(), 8 + extra_grids);
+    let at = |id: u64| m.node_ids.iter().position(|&x| x == id).unwrap();
+    assert!((m.nodes[at(5)][2] - 0.15).abs() < 1e-15);
+    assert_eq!(m.nodes[at(7)], [3.0, 0.5, 0.0]);
+    assert_eq!(m.nodes[at(100)], [1.5, 0.5, 0.0]);
+    assert_eq!(m.elements.len(), 3);
+    let ids = |e: usize, k: usize| -> Vec<u64> {
+        m.elements[e].nodes[..k]
+            .iter()
+            .map(|&i| m.node_ids[i])
+            .collect()
+    };
+    assert_eq!(ids(0, 4), vec![1, 2, 5, 4]);
+    assert_eq!(ids(1, 4), vec![2, 3, 6, 5]);
+    assert_eq!(m.elements[2].kind, ElementKind::Tri3);
+    assert_eq!(ids(2, 3), vec![3, 7, 6]);
+    assert!(m.elements.iter().all(|e| e.property == 10));
+    let p = m.properties[&10];
+    assert!((p.thickness.unwrap() - 1.65e-3).abs() < 1e-18);
+    let mat = p.material.unwrap();
+    assert_eq!(mat.e, 2.1e11);
+    assert_eq!(mat.nu, 0.3);
+    assert_eq!(mat.rho, 7850.0);
+    assert_eq!(m.rbe2.len(), 1);
+    assert_eq!(m.rbe2[0].id, 20);
+    assert_eq!(m.node_ids[m.rbe2[0].master], 100);
+    let slaves: Vec<u64> = m.rbe2[0].slaves.iter().map(|&i| m.node_ids[i]).collect();
+    assert_eq!(slaves, vec![1, 2, 3, 4, 5, 6, 7]);
+    assert_eq!(m.spc.len(), 1);
+    assert_eq!(m.spc[0].components, vec![0, 1, 2, 3, 4, 5]);
+    let spc: Vec<u64> = m.spc[0].nodes.iter().map(|&i| m.node_ids[i]).collect();
+    assert_eq!(spc, vec![1, 4]);
+    let gids = |g: &str| -> Vec<u64> {
+        let mut v: Vec<u64> = m.groups[g].nodes.iter().map(|&i| m.node_ids[i]).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(gids("set2"), vec![1, 2, 3]);
+    assert_eq!(gids("set3"), vec![1, 2, 3, 4, 5, 6, 7, 100]);
+    assert_eq!(gids("spc1"), vec![1, 4]);
+}
+
+#[test]
+fn nastran_small_field_fixture() {
+    let m = mesh::read(&fixture("strip_small.bdf")).unwrap();
+    check_nastran_strip(&m, 1);
+    // Large-field GRID 8: X1 = 4.0, X2 = 0.5 on the first line, X3 = 0.0 on
+    // the `*` continuation.
+    let i8 = m.node_ids.iter().position(|&x| x == 8).unwrap();
+    assert_eq!(m.nodes[i8], [4.0, 0.5, 0.0]);
+}
+
+#[test]
+fn nastran_free_field_fixture_with_include() {
+    let m = mesh::read(&fixture("strip_free.bdf")).unwrap();
+    check_nastran_strip(&m, 0);
+}
+
+#[test]
+fn nastran_implicit_exponents() {
+    // MSC QRG "Format of Bulk Data Entries": 7.0E-2 may be written 7.0-2,
+    // .07, 0.7-1, 7.E-2, 7.-2 — all 0.07.
+    for s in [
+        "7.0E-2", "7.0-2", ".07", "0.7-1", "7.E-2", "7.-2", "7.0D-2", "70.-3",
+    ] {
+        let v = nastran::parse_real(s).unwrap();
+        assert!((v - 0.07).abs() < 1e-17, "{s} → {v}");
+    }
+    assert_eq!(nastran::parse_real("-1.5+3"), Some(-1500.0));
+    assert_eq!(nastran::parse_real("1.0.0"), None);
+}
+
+fn err_text<T: std::fmt::Debug>(r: Result<T, MeshError>) -> String {
+    r.unwrap_err().to_string()
+}
+
+#[test]
+fn nastran_missing_grid_names_line_and_card() {
+    let mut text = String::from("BEGIN BULK\n");
+    for i in 1..=15 {
+        text.push_str(&format!("GRID,{i},,{}.,0.,0.\n", i));
+    }
+    // Line 17: the element refers to GRID 9999.
+    text.push_str("CQUAD4,12,1,1,2,9999,4\n");
+    let e = err_text(nastran::parse(&text, Path::new("front.bdf")));
+    assert_eq!(
+        e,
+        "front.bdf:17: CQUAD4 12 refers to GRID 9999, which is not defined"
+    );
+}
+
+#[test]
+fn nastran_bad_field_names_line_card_and_field() {
+    let text = "GRID,1,,0.,0.,0.\nGRID,3,,1.,1.0.0,0.\n";
+    let e = err_text(nastran::parse(text, Path::new("bad.bdf")));
+    assert_eq!(e, "bad.bdf:2: GRID 3: X2 '1.0.0' is not a real number");
+    // A bad field on a continuation line is reported at that line.
+    let text = "GRID,1,,0.,0.,0.\nRBE2,5,1,123456,1,+\n+,x7\n";
+    let e = err_text(nastran::parse(text, Path::new("bad.bdf")));
+    assert_eq!(e, "bad.bdf:3: RBE2 5: GM 'x7' is not an integer");
+}
+
+#[test]
+fn nastran_unsupported_card_and_undefined_material() {
+    let text = "GRID,1,,0.,0.,0.\nCHEXA,1,1,1,1,1,1,1,1\n";
+    let e = err_text(nastran::parse(text, Path::new("solid.bdf")));
+    assert!(
+        e.starts_with("solid.bdf:2: CHEXA: card is not supported"),
+        "{e}"
+    );
+    let text = "PSHELL,4,9,1.0E-3\n";
+    let e = err_text(nastran::parse(text, Path::new("p.bdf")));
+    assert_eq!(
+        e,
+        "p.bdf:1: PSHELL 4 refers to MAT1 9, which is not defined"
+    );
+}
+
+const GMSH22_HEAD: &str = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n";
+
+#[test]
+fn gmsh_truncated_section() {
+    // Lines: 1-3 format, 4 $Nodes, 5 count 3, 6-7 two nodes, then EOF.
+    let text = format!("{GMSH22_HEAD}$Nodes\n3\n1 0 0 0\n2 1 0 0\n");
+    let e = err_text(gmsh::parse(&text, Path::new("cut.msh")));
+    assert_eq!(
+        e,
+        "cut.msh:7: section $Nodes is not closed: the file ends before $EndNodes"
+    );
+}
+
+#[test]
+fn gmsh_unknown_element_type() {
+    // Lines 1-3 format, 4-9 nodes, 10 $Elements, 11 count, 12 a 6-node
+    // triangle (type 9).
+    let text = format!(
+        "{GMSH22_HEAD}$Nodes\n3\n1 0 0 0\n2 1 0 0\n3 0 1 0\n$EndNodes\n$Elements\n1\n7 9 2 1 1 1 2 3 1 2 3\n$EndElements\n"
+    );
+    let e = err_text(gmsh::parse(&text, Path::new("t6.msh")));
+    assert!(
+        e.starts_with("t6.msh:12: $Elements element 7: element type 9 is not supported"),
+        "{e}"
+    );
+}
+
+#[test]
+fn gmsh_missing_node_and_bad_field() {
+    let text = format!(
+        "{GMSH22_HEAD}$Nodes\n2\n1 0 0 0\n2 1 0 0\n$EndNodes\n$Elements\n1\n4 2 2 1 1 1 2 77\n$EndElements\n"
+    );
+    let e = err_text(gmsh::parse(&text, Path::new("hole.msh")));
+    assert_eq!(
+        e,
+        "hole.msh:11: $Elements element 4 refers to node 77, which is not defined"
+    );
+    let text = format!("{GMSH22_HEAD}$Nodes\n2\n1 0 0 0\n2 1 zero 0\n$EndNodes\n");
+    let e = err_text(gmsh::parse(&text, Path::new("field.msh")));
+    assert_eq!(
+        e,
+        "field.msh:7: $Nodes: field 3 'zero' of the node line is not a valid number"
+    );
+}
+
+#[test]
+fn unknown_extension_is_refused() {
+    let e = err_text(mesh::read(Path::new("part.stl")));
+    assert_eq!(
+        e,
+        "part.stl: unknown mesh format 'stl' (expected .msh, .bdf, .nas or .dat)"
+    );
+}
+
+#[test]
+fn tube_generator_geometry_and_groups() {
+    // R = 38.62 mm, L = 589 mm (front tube, driveline-data.md sec. 1);
+    // 24 around, 10 along → 24·11 nodes, 240 quads, 2 rings of 24.
+    let spec = tube::TubeSpec::new(0.03862, 0.589, 24, 10);
+    let m = tube::generate(&spec).unwrap();
+    assert_eq!(m.nodes.len(), 24 * 11);
+    assert_eq!(m.elements.len(), 240);
+    assert_eq!(m.groups["wall"].elements.len(), 240);
+    assert_eq!(m.groups["wall"].nodes.len(), 264);
+    for x in &m.nodes {
+        let r = (x[1] * x[1] + x[2] * x[2]).sqrt();
+        assert!((r - 0.03862).abs() < 1e-15 * 0.03862 * 4.0, "r = {r}");
+    }
+    assert_eq!(m.groups["end_a"].nodes.len(), 24);
+    assert!(m.groups["end_a"]
+        .nodes
+        .iter()
+        .all(|&i| m.nodes[i][0] == 0.0));
+    assert_eq!(m.groups["end_b"].nodes.len(), 24);
+    assert!(m.groups["end_b"]
+        .nodes
+        .iter()
+        .all(|&i| m.nodes[i][0] == 0.589));
+    assert_eq!(m.lines.len(), 48);
+    // Outward normals: (n1 − n0) × (n3 − n0) · e_r > 0 for every quad.
+    for e in &m.elements {
+        let p = |k: usize| m.nodes[e.nodes[k]];
+        let a = [p(1)[0] - p(0)[0], p(1)[1] - p(0)[1], p(1)[2] - p(0)[2]];
+        let b = [p(3)[0] - p(0)[0], p(3)[1] - p(0)[1], p(3)[2] - p(0)[2]];
+        let n = [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ];
+        assert!(n[1] * p(0)[1] + n[2] * p(0)[2] > 0.0);
+    }
+    let with_centres = tube::generate(&tube::TubeSpec {
+        centre_nodes: true,
+        ..spec
+    })
+    .unwrap();
+    assert_eq!(with_centres.nodes.len(), 24 * 11 + 2);
+    assert_eq!(with_centres.rbe2.len(), 2);
+    assert_eq!(with_centres.rbe2[1].slaves.len(), 24);
+    assert_eq!(
+        with_centres.nodes[with_centres.rbe2[1].master],
+        [0.589, 0.0, 0.0]
+    );
+    assert!(tube::generate(&tube::TubeSpec::new(0.03, 0.5, 2, 4)).is_err());
+}
+
+#[test]
+fn gmsh_writer_round_trip() {
+    // Write the generated tube (with centre nodes, which become point
+    // groups) and read it back: identical nodes (shortest round-trip
+    // decimal), elements and group node sets.
+    let spec = tube::TubeSpec {
+        centre_nodes: true,
+        ..tube::TubeSpec::new(0.0367, 0.432, 16, 6)
+    };
+    let m = tube::generate(&spec).unwrap();
+    let dir = std::env::temp_dir().join(format!("clonk-fem-rt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("tube.msh");
+    gmsh::write(&path, &m).unwrap();
+    let r = mesh::read(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(r.nodes, m.nodes);
+    assert_eq!(r.node_ids, m.node_ids);
+    assert_eq!(r.elements.len(), m.elements.len());
+    for (a, b) in r.elements.iter().zip(&m.elements) {
+        assert_eq!(a.nodes, b.nodes);
+        assert_eq!(a.kind, b.kind);
+    }
+    assert_eq!(r.lines.len(), m.lines.len());
+    assert_eq!(
+        r.groups.keys().collect::<Vec<_>>(),
+        m.groups.keys().collect::<Vec<_>>()
+    );
+    for (name, g) in &m.groups {
+        assert_eq!(r.groups[name].nodes, g.nodes, "group {name}");
+        assert_eq!(r.groups[name].elements, g.elements, "group {name}");
+    }
+}
