@@ -107,7 +107,7 @@ impl Default for EigenOptions {
     fn default() -> Self {
         Self {
             want: Want::First(10),
-            tolerance: 1e-10,
+            tolerance: 1e-12,
             block_size: 3,
             max_basis: 300,
             initial_shift: None,

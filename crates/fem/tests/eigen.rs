@@ -20,6 +20,7 @@
 //! chain (λ_max/λ_min ≈ 10⁶ for N = 2000) times machine precision.
 
 use clonk_fem::eigen::{solve, EigenOptions, Modes, Want};
+use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 
 const K: f64 = 1.0e6; // N/m
@@ -60,6 +61,30 @@ fn fixed_omega(n: usize, k: f64, j: usize) -> f64 {
 
 fn free_omega(n: usize, k: f64, j: usize) -> f64 {
     2.0 * (k / MASS).sqrt() * (j as f64 * std::f64::consts::PI / (2.0 * n as f64)).sin()
+}
+
+/// Print the measured accuracy and work figures (visible with
+/// `--nocapture`); `omega(j)` is the reference ω of mode j (NaN: skip).
+fn report(name: &str, modes: &Modes, omega: impl Fn(usize) -> f64) {
+    let rel = modes
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .map(|(j, l)| (l.sqrt() - omega(j)).abs() / omega(j))
+        .filter(|r| r.is_finite())
+        .fold(0.0, f64::max);
+    let res = modes.residuals.iter().copied().fold(0.0, f64::max);
+    let s = &modes.stats;
+    eprintln!(
+        "{name}: {} modes, max rel ω error {rel:.2e}, max residual {res:.2e}, sturm {}, runs {}, factorizations {}, block steps {}, OP columns {}, {:.3} s",
+        modes.eigenvalues.len(),
+        s.sturm_count,
+        s.runs,
+        s.factorizations,
+        s.block_steps,
+        s.operator_columns,
+        s.time.as_secs_f64()
+    );
 }
 
 fn m_orthonormality_error(modes: &Modes) -> f64 {
@@ -104,6 +129,7 @@ fn fixed_fixed_chain_all_modes_below_bound() {
     }
     let worst = modes.residuals.iter().copied().fold(0.0, f64::max);
     assert!(worst < 1e-8, "worst residual {worst:e}");
+    report("fixed-fixed N=2000", &modes, |j| fixed_omega(n, K, j + 1));
     assert!(m_orthonormality_error(&modes) < 1e-10);
 }
 
@@ -148,6 +174,13 @@ fn free_free_chain_has_one_rigid_mode() {
     for i in 0..n {
         assert!((phi0[i].abs() - expect).abs() < 1e-8 * expect);
     }
+    report("free-free N=1500 (elastic)", &modes, |j| {
+        if j == 0 {
+            f64::NAN
+        } else {
+            free_omega(n, K, j)
+        }
+    });
     for j in 1..=40 {
         let w = free_omega(n, K, j);
         let rel = (modes.eigenvalues[j].sqrt() - w).abs() / w;
@@ -186,6 +219,7 @@ fn bound_between_clusters_with_exact_multiplicity() {
         })
         .collect();
     expect.sort_by(f64::total_cmp);
+    report("3 chains × 500, clusters", &modes, |j| expect[j]);
     for (l, w) in modes.eigenvalues.iter().zip(&expect) {
         let rel = (l.sqrt() - w).abs() / w;
         assert!(rel < 1e-10, "ω = {} vs {w}: rel {rel:e}", l.sqrt());
@@ -204,13 +238,124 @@ fn small_basis_forces_several_shifts() {
         2.0 * (K / MASS).sqrt() * (60.5 * std::f64::consts::PI / (2.0 * (n as f64 + 1.0))).sin();
     let opts = EigenOptions {
         max_basis: 30,
+        tolerance: 1e-10,
         ..EigenOptions::new(Want::Below(wb * wb))
     };
     let modes = solve(k.as_ref(), m.as_ref(), &opts).unwrap();
     assert!(modes.stats.runs >= 2, "runs = {}", modes.stats.runs);
+    report("N=1200, basis 30", &modes, |j| fixed_omega(n, K, j + 1));
     assert_eq!(modes.eigenvalues.len(), 60);
     for (j, &l) in modes.eigenvalues.iter().enumerate() {
         let w = fixed_omega(n, K, j + 1);
         assert!((l.sqrt() - w).abs() / w < 1e-10);
     }
+}
+
+#[test]
+fn semidefinite_mass_against_dense_condensation() {
+    // Reference: an independent dense computation. Massless DOFs b are
+    // eliminated exactly (static condensation is exact when M_bb = 0):
+    // K_red = K_aa − K_ab K_bb⁻¹ K_ba, then the standard symmetric problem
+    // M_aa^{-1/2} K_red M_aa^{-1/2} is solved by faer's dense eigen solver.
+    // Dense accuracy is ~ε λ_max ≈ 10⁻¹² relative to the lowest modes here,
+    // so the sparse solver must agree to 10⁻⁹.
+    let n = 300;
+    let kk = |i: usize| K * (1.0 + 0.5 * (i as f64).sin());
+    let mut kt = Vec::new();
+    let mut dense_k = faer::Mat::<f64>::zeros(n, n);
+    let mut add = |i: usize, j: usize, v: f64| {
+        dense_k[(i, j)] += v;
+    };
+    for i in 0..=n {
+        // spring i between DOF i−1 and i (ground at both ends)
+        let k = kk(i);
+        if i > 0 {
+            add(i - 1, i - 1, k);
+        }
+        if i < n {
+            add(i, i, k);
+        }
+        if i > 0 && i < n {
+            add(i - 1, i, -k);
+            add(i, i - 1, -k);
+        }
+    }
+    for i in 0..n - 2 {
+        // second-neighbour springs, 0.2 K
+        let k = 0.2 * K;
+        add(i, i, k);
+        add(i + 2, i + 2, k);
+        add(i, i + 2, -k);
+        add(i + 2, i, -k);
+    }
+    for j in 0..n {
+        for i in 0..n {
+            if dense_k[(i, j)] != 0.0 {
+                kt.push(Triplet::new(i, j, dense_k[(i, j)]));
+            }
+        }
+    }
+    let massive: Vec<usize> = (0..n).filter(|i| i % 3 != 2).collect();
+    let massless: Vec<usize> = (0..n).filter(|i| i % 3 == 2).collect();
+    let mass = |i: usize| MASS * (1.0 + 0.3 * (0.7 * i as f64).cos());
+    let mt: Vec<_> = massive
+        .iter()
+        .map(|&i| Triplet::new(i, i, mass(i)))
+        .collect();
+    let k = SparseColMat::try_new_from_triplets(n, n, &kt).unwrap();
+    let m = SparseColMat::try_new_from_triplets(n, n, &mt).unwrap();
+
+    let (na, nb) = (massive.len(), massless.len());
+    let sub = |r: &[usize], c: &[usize]| {
+        faer::Mat::from_fn(r.len(), c.len(), |i, j| dense_k[(r[i], c[j])])
+    };
+    let kaa = sub(&massive, &massive);
+    let kab = sub(&massive, &massless);
+    let kbb = sub(&massless, &massless);
+    let x = kbb.partial_piv_lu().solve(kab.transpose().to_owned());
+    let kred = &kaa - &kab * &x;
+    let s = faer::Mat::from_fn(na, na, |i, j| {
+        kred[(i, j)] / (mass(massive[i]) * mass(massive[j])).sqrt()
+    });
+    let mut dense = s.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+    dense.sort_by(f64::total_cmp);
+    assert_eq!(nb, 100);
+    let bound = 0.5 * (dense[29] + dense[30]);
+    let modes = solve(
+        k.as_ref(),
+        m.as_ref(),
+        &EigenOptions::new(Want::Below(bound)),
+    )
+    .unwrap();
+    assert_eq!(modes.stats.sturm_count, 30);
+    assert_eq!(modes.eigenvalues.len(), 30);
+    report("semidefinite M, N=300", &modes, |j| dense[j].sqrt());
+    for (l, d) in modes.eigenvalues.iter().zip(&dense) {
+        assert!((l - d).abs() / d < 1e-9, "{l} vs {d}");
+    }
+    assert!(modes.residuals.iter().all(|&r| r < 1e-8));
+}
+
+#[test]
+fn missed_modes_are_reported_not_hidden() {
+    // With one Lanczos run of a 12-column basis, 60 modes below the bound
+    // (analytic count, fixed–fixed chain as above) cannot all be found; the
+    // Sturm check must refuse the result and say how many are missing.
+    let n = 800;
+    let (k, m) = chains(&[(n, K, true)]);
+    let wb =
+        2.0 * (K / MASS).sqrt() * (60.5 * std::f64::consts::PI / (2.0 * (n as f64 + 1.0))).sin();
+    let opts = EigenOptions {
+        max_basis: 12,
+        max_runs: 1,
+        ..EigenOptions::new(Want::Below(wb * wb))
+    };
+    let e = solve(k.as_ref(), m.as_ref(), &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("Sturm check failed: 60 eigenvalues lie below"),
+        "{e}"
+    );
+    assert!(e.ends_with("after 1 shifts"), "{e}");
 }

@@ -331,3 +331,32 @@ fn gmsh_writer_round_trip() {
         assert_eq!(r.groups[name].elements, g.elements, "group {name}");
     }
 }
+
+#[test]
+fn committed_tube_meshes_match_the_data_sheet() {
+    // Reference: driveline-data.md sec. 1 (front R = 38.62 mm, L = 589 mm;
+    // middle 36.72 / 432; rear 36.80 / 574) and the densities of
+    // examples/gen_meshes.rs (96 around, 4 mm axial elements → 148, 108,
+    // 144 along). Every node must lie on the mean radius (1e-15 relative)
+    // and within 0 ≤ x ≤ L; the rings at the two ends hold 96 nodes.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../meshes");
+    for (name, r, l, along) in [
+        ("front_tube", 0.03862, 0.589, 148),
+        ("middle_tube", 0.03672, 0.432, 108),
+        ("rear_tube", 0.03680, 0.574, 144),
+    ] {
+        let m = mesh::read(&root.join(format!("{name}.msh"))).unwrap();
+        assert_eq!(m.nodes.len(), 96 * (along + 1), "{name}");
+        assert_eq!(m.elements.len(), 96 * along, "{name}");
+        for x in &m.nodes {
+            let rr = (x[1] * x[1] + x[2] * x[2]).sqrt();
+            assert!((rr - r).abs() < 4e-15 * r, "{name}: r = {rr}");
+            assert!(x[0] >= 0.0 && x[0] <= l);
+        }
+        for (g, x) in [("end_a", 0.0), ("end_b", l)] {
+            assert_eq!(m.groups[g].nodes.len(), 96);
+            assert!(m.groups[g].nodes.iter().all(|&i| m.nodes[i][0] == x));
+        }
+        assert_eq!(m.groups["wall"].elements.len(), 96 * along);
+    }
+}

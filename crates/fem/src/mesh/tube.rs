@@ -121,3 +121,11 @@ pub fn generate(spec: &TubeSpec) -> Result<Mesh, MeshError> {
     mesh.node_ids = (1..=mesh.nodes.len() as u64).collect();
     Ok(mesh)
 }
+
+/// Generate a tube and write it as Gmsh 4.1 to `path` (atomically): the
+/// library side of `clonk mesh tube`.
+pub fn write_tube(spec: &TubeSpec, path: &std::path::Path) -> Result<Mesh, MeshError> {
+    let mesh = generate(spec)?;
+    super::gmsh::write(path, &mesh)?;
+    Ok(mesh)
+}
