@@ -1,0 +1,27 @@
+//! clonk-mbd: multibody dynamics for the clonk driveline engine.
+//!
+//! # Conventions
+//! - SI units throughout (m, kg, s, N, rad).
+//! - Coordinates: `q` configuration (stored, possibly on a Lie group), `v`
+//!   velocity in the tangent space, `vdot` its time derivative, `λ` the
+//!   constraint multipliers. The DAE is
+//!   `M(q) v̇ + g(q, v, t) + Φ_qᵀ λ = 0`, `Φ(q, t) = 0` (see [`dae`]).
+//! - Suffixes `_world` and `_local` name the frame a vector is expressed in.
+//!
+//! # Layers
+//! [`sparse`] (stamped sparse matrices, sparse LU) → [`dae`] (the trait) →
+//! [`integrator`] (generalized-α). The integrator knows nothing of bodies or
+//! joints; [`problems`] holds canonical DAEs used by tests and benches.
+
+pub mod dae;
+pub mod error;
+pub mod integrator;
+pub mod problems;
+pub mod sparse;
+
+pub use dae::{Dae, DaePoint, DaeSizes, MatrixFactors};
+pub use error::{MbdError, Result};
+pub use integrator::{
+    GenAlpha, GenAlphaCoefficients, IntegratorOptions, SolverStats, StateView, StepControl,
+};
+pub use sparse::{SparseLu, Stamp};
