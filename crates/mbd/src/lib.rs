@@ -12,12 +12,26 @@
 //! [`sparse`] (stamped sparse matrices, sparse LU) → [`dae`] (the trait) →
 //! [`integrator`] (generalized-α). The integrator knows nothing of bodies or
 //! joints; [`problems`] holds canonical DAEs used by tests and benches.
+//!
+//! The multibody layer: [`rotation`] (SO(3)), [`marker`] (frames on
+//! bodies, the coupling layer), [`constraint`] (joints, drivers, coupler),
+//! [`force`] (force elements), [`system`] (bodies and all of the above as a
+//! [`Dae`]); [`fdcheck`] verifies derivatives by finite differences.
 
+pub mod assembly;
+pub mod constraint;
 pub mod dae;
 pub mod error;
+pub mod fdcheck;
+pub mod force;
 pub mod integrator;
+pub mod law;
+pub mod linear;
+pub mod marker;
 pub mod problems;
+pub mod rotation;
 pub mod sparse;
+pub mod system;
 
 pub use dae::{Dae, DaePoint, DaeSizes, MatrixFactors};
 pub use error::{MbdError, Result};
@@ -25,3 +39,7 @@ pub use integrator::{
     GenAlpha, GenAlphaCoefficients, IntegratorOptions, SolverStats, StateView, StepControl,
 };
 pub use sparse::{SparseLu, Stamp};
+pub use constraint::{Constraint, Coupler, Joint, JointKind, PrescribedRotation};
+pub use force::{ForceElement, Wrench};
+pub use marker::{MarkerId, MarkerKinematics, MarkerState, Pose};
+pub use system::{BodyId, ConstraintId, RigidBody, System};

@@ -1,0 +1,255 @@
+//! Initial conditions: assembly of a consistent configuration, velocity
+//! projection, static equilibrium, and the rank check of Φ_q.
+//!
+//! These run once per load case on dense matrices (faer): the SVD gives
+//! least-norm corrections that stay well defined with redundant equations;
+//! column-pivoted QR of Φ_qᵀ picks an independent set of equations and
+//! names the rest.
+
+use crate::dae::{Dae, DaePoint};
+use crate::error::{MbdError, Result};
+use crate::fdcheck::stamped_constraint_jacobian;
+use crate::system::{ConstraintId, System};
+use faer::Mat;
+
+fn dense(rows: usize, cols: usize, data: &[f64]) -> Mat<f64> {
+    Mat::from_fn(rows, cols, |i, j| data[i * cols + j])
+}
+
+/// `x = A⁺ b` by SVD, singular values below `rel_cut · σ_max` treated as 0.
+fn pinv_solve(a: &Mat<f64>, b: &[f64], rel_cut: f64) -> Result<Vec<f64>> {
+    let svd = a.thin_svd().map_err(|_| MbdError::Decomposition { what: "SVD" })?;
+    let (u, s, v) = (svd.U(), svd.S().column_vector(), svd.V());
+    let smax = (0..s.nrows()).map(|k| s[k]).fold(0.0f64, f64::max);
+    let mut x = vec![0.0; a.ncols()];
+    for k in 0..s.nrows() {
+        if s[k] <= rel_cut * smax || s[k] == 0.0 {
+            continue;
+        }
+        let mut c = 0.0;
+        for i in 0..a.nrows() {
+            c += u[(i, k)] * b[i];
+        }
+        c /= s[k];
+        for (j, xj) in x.iter_mut().enumerate() {
+            *xj += v[(j, k)] * c;
+        }
+    }
+    Ok(x)
+}
+
+/// Newton on Φ(q, t) = 0 with least-norm corrections
+/// `δq = −Φ_q⁺ Φ`: moves an approximate configuration onto the constraint
+/// manifold by the smallest change. Returns the iterations used.
+pub fn assemble_positions<D: Dae>(dae: &D, t: f64, q: &mut [f64], tol: f64, max_iter: usize) -> Result<usize> {
+    let s = dae.sizes();
+    let mut phi = vec![0.0; s.n_c];
+    let mut qn = q.to_vec();
+    for it in 0..max_iter {
+        dae.constraints_into(t, q, &mut phi);
+        let res = phi.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if res <= tol {
+            return Ok(it);
+        }
+        let b = dense(s.n_c, s.n_v, &stamped_constraint_jacobian(dae, t, q)?);
+        let mut dq = pinv_solve(&b, &phi, 1e-10)?;
+        dq.iter_mut().for_each(|x| *x = -*x);
+        dae.retract_into(q, &dq, &mut qn);
+        q.copy_from_slice(&qn);
+    }
+    dae.constraints_into(t, q, &mut phi);
+    let res = phi.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if res <= tol {
+        return Ok(max_iter);
+    }
+    Err(MbdError::AssemblyFailed {
+        what: "position assembly",
+        iteration: max_iter,
+        residual: res,
+    })
+}
+
+/// Projects `v` onto the velocity constraint `Φ_q v + Φ_t = 0` by the
+/// least-norm change.
+pub fn project_velocities<D: Dae>(dae: &D, t: f64, q: &[f64], v: &mut [f64]) -> Result<()> {
+    let s = dae.sizes();
+    let bd = stamped_constraint_jacobian(dae, t, q)?;
+    let mut c = vec![0.0; s.n_c];
+    dae.constraint_rate_into(t, q, &mut c);
+    for (i, ci) in c.iter_mut().enumerate() {
+        for j in 0..s.n_v {
+            *ci += bd[i * s.n_v + j] * v[j];
+        }
+    }
+    let b = dense(s.n_c, s.n_v, &bd);
+    let dv = pinv_solve(&b, &c, 1e-10)?;
+    for (vj, d) in v.iter_mut().zip(dv) {
+        *vj -= d;
+    }
+    Ok(())
+}
+
+/// Static equilibrium at time `t`: Newton on `g(q, 0, t) + Φ_qᵀ λ = 0`,
+/// `Φ = 0` with the tangent stiffness by central differences of the
+/// residual and least-squares steps (redundant constraints and
+/// unrestrained directions give least-norm answers). Updates `q` and
+/// `lambda`; returns the iterations used.
+pub fn static_equilibrium<D: Dae>(
+    dae: &D,
+    t: f64,
+    q: &mut [f64],
+    lambda: &mut [f64],
+    tol: f64,
+    max_iter: usize,
+) -> Result<usize> {
+    let s = dae.sizes();
+    let (nv, nc) = (s.n_v, s.n_c);
+    let zero = vec![0.0; nv];
+    let mut r = vec![0.0; nv];
+    let mut rp = vec![0.0; nv];
+    let mut rm = vec![0.0; nv];
+    let mut phi = vec![0.0; nc];
+    let mut qp = q.to_vec();
+    let mut dv = vec![0.0; nv];
+    let eval = |qq: &[f64], lam: &[f64], out: &mut [f64]| {
+        let x = DaePoint {
+            t,
+            q: qq,
+            v: &zero,
+            vdot: &zero,
+            lambda: lam,
+        };
+        dae.residual_into(&x, out);
+    };
+    let mut res = f64::INFINITY;
+    for it in 0..=max_iter {
+        eval(q, lambda, &mut r);
+        dae.constraints_into(t, q, &mut phi);
+        res = r.iter().chain(phi.iter()).fold(0.0f64, |m, x| m.max(x.abs()));
+        if res <= tol {
+            return Ok(it);
+        }
+        if it == max_iter {
+            break;
+        }
+        let bd = stamped_constraint_jacobian(dae, t, q)?;
+        let n = nv + nc;
+        let mut a = Mat::<f64>::zeros(n, n);
+        for j in 0..nv {
+            let h = 1e-7;
+            dv[j] = h;
+            dae.retract_into(q, &dv, &mut qp);
+            eval(&qp, lambda, &mut rp);
+            dv[j] = -h;
+            dae.retract_into(q, &dv, &mut qp);
+            eval(&qp, lambda, &mut rm);
+            dv[j] = 0.0;
+            for i in 0..nv {
+                a[(i, j)] = (rp[i] - rm[i]) / (2.0 * h);
+            }
+        }
+        for i in 0..nc {
+            for j in 0..nv {
+                a[(nv + i, j)] = bd[i * nv + j];
+                a[(j, nv + i)] = bd[i * nv + j];
+            }
+        }
+        let rhs: Vec<f64> = r.iter().chain(phi.iter()).map(|x| -x).collect();
+        let dx = pinv_solve(&a, &rhs, 1e-12)?;
+        dae.retract_into(q, &dx[..nv], &mut qp);
+        q.copy_from_slice(&qp);
+        for (l, d) in lambda.iter_mut().zip(&dx[nv..]) {
+            *l += d;
+        }
+    }
+    Err(MbdError::AssemblyFailed {
+        what: "static equilibrium",
+        iteration: max_iter,
+        residual: res,
+    })
+}
+
+/// One redundant constraint equation.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RedundantEquation {
+    /// Constraint it belongs to.
+    pub constraint: ConstraintId,
+    /// Constraint name.
+    pub name: String,
+    /// Equation index within the constraint.
+    pub equation: usize,
+    /// What the equation locks (e.g. `"translation z"`).
+    pub direction: &'static str,
+}
+
+/// Result of [`rank_check`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RankReport {
+    /// Active constraint equations.
+    pub n_equations: usize,
+    /// Numerical rank of Φ_q.
+    pub rank: usize,
+    /// Equations dependent on the others (empty when Φ_q has full row rank).
+    pub redundant: Vec<RedundantEquation>,
+    /// Degrees of freedom `n_v − rank`.
+    pub dof: usize,
+}
+
+/// Rank of Φ_q by column-pivoted QR of Φ_qᵀ (columns = equations): the
+/// first `rank` pivots form an independent set, the remaining equations are
+/// reported as redundant, by constraint name and direction. Rank decision:
+/// `|R_kk| > rel_tol · |R_00|`.
+pub fn rank_check(sys: &System, t: f64, q: &[f64], rel_tol: f64) -> Result<RankReport> {
+    let s = sys.sizes();
+    let bd = stamped_constraint_jacobian(sys, t, q)?;
+    let owners = sys.row_owners();
+    if s.n_c == 0 {
+        return Ok(RankReport {
+            n_equations: 0,
+            rank: 0,
+            redundant: Vec::new(),
+            dof: s.n_v,
+        });
+    }
+    let bt = Mat::from_fn(s.n_v, s.n_c, |i, j| bd[j * s.n_v + i]);
+    let qr = bt.col_piv_qr();
+    let r = qr.R();
+    let kmax = s.n_v.min(s.n_c);
+    let r00 = r[(0, 0)].abs();
+    let mut rank = 0;
+    for k in 0..kmax {
+        if r[(k, k)].abs() > rel_tol * r00 && r00 > 0.0 {
+            rank += 1;
+        } else {
+            break;
+        }
+    }
+    let (fwd, _) = qr.P().arrays();
+    let mut redundant = Vec::new();
+    for &col in &fwd[rank..] {
+        let (cid, eq) = owners[col];
+        let (name, dir) = sys.equation_name(cid, eq);
+        redundant.push(RedundantEquation {
+            constraint: cid,
+            name: name.to_string(),
+            equation: eq,
+            direction: dir,
+        });
+    }
+    redundant.sort_by_key(|e| (e.constraint.0, e.equation));
+    Ok(RankReport {
+        n_equations: s.n_c,
+        rank,
+        redundant,
+        dof: s.n_v - rank,
+    })
+}
+
+/// Switches off the redundant equations of `report` so that the iteration
+/// matrix becomes regular.
+pub fn remove_redundant(sys: &mut System, report: &RankReport) -> Result<()> {
+    for e in &report.redundant {
+        sys.set_equation_active(e.constraint, e.equation, false)?;
+    }
+    Ok(())
+}
