@@ -35,6 +35,7 @@
 pub mod canonical;
 mod contact;
 mod contact_lines;
+pub mod element;
 mod error;
 mod geometry;
 mod iso6336;
@@ -47,6 +48,7 @@ pub use contact::{
     ContactState,
 };
 pub use contact_lines::{ContactLines, StiffnessCurve, StiffnessSample, StiffnessVariation};
+pub use element::{GearPairElement, GearSide, MeshFriction};
 pub use error::GearError;
 pub use geometry::GearPairGeometry;
 pub use iso6336::{

@@ -298,6 +298,18 @@ pub enum ForceKind {
         damping: f64,
         preload: f64,
     },
+    /// Torsional spring–damper about `axis` (world) between parts `i` and
+    /// `j` that need not share a joint (seed 000 eq. 2: k12, c12 between
+    /// two bodies on their own bearings): torque `k θ + c θ̇ + preload`,
+    /// θ the rotation of `i` relative to `j` about the axis.
+    TorsionalSpringDamper {
+        i: MarkerRef,
+        j: MarkerRef,
+        axis: [f64; 3],
+        stiffness: f64,
+        damping: f64,
+        preload: f64,
+    },
     /// Between two markers along the line joining them.
     SpringDamper {
         i: MarkerRef,

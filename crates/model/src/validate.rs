@@ -1586,6 +1586,38 @@ impl Validator {
                     ForceKind::Force { i, j, axis, law }
                 })
             }
+            "rotational_spring_damper"
+                if fs.joint.is_none() && (fs.i.is_some() || fs.j.is_some()) =>
+            {
+                let i = need_marker(self, "`i`", &fs.i);
+                let j = need_marker(self, "`j`", &fs.j);
+                let axis = match &fs.axis {
+                    Some(a) => self.axis(src, &it, "axis", a),
+                    None => {
+                        self.err(
+                            src,
+                            &kspan,
+                            it.clone(),
+                            "a `rotational_spring_damper` between parts `i` and `j` needs an `axis` (or give `joint`)",
+                        );
+                        None
+                    }
+                };
+                let k = nonneg(self, "stiffness", &fs.stiffness, Dim::TORSIONAL_STIFFNESS)
+                    .unwrap_or(0.0);
+                let c = nonneg(self, "damping", &fs.damping, Dim::TORSIONAL_DAMPING).unwrap_or(0.0);
+                let preload = self
+                    .opt_quantity(src, &it, "preload", &fs.preload, Dim::TORQUE)
+                    .unwrap_or(0.0);
+                Some(ForceKind::TorsionalSpringDamper {
+                    i: i?,
+                    j: j?,
+                    axis: axis?,
+                    stiffness: k,
+                    damping: c,
+                    preload,
+                })
+            }
             "rotational_spring_damper" => {
                 let joint = joint_of(self);
                 let k = nonneg(self, "stiffness", &fs.stiffness, Dim::TORSIONAL_STIFFNESS)

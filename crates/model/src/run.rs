@@ -1,0 +1,277 @@
+//! Running a built model: transients sampled at the output rate, and the
+//! linearised modes about the initial state.
+//!
+//! The transient integrates in chunks, one per output instant (the
+//! generalized-α integrator lands exactly on each), and reads the sensors
+//! and the gear contact states after each chunk. A solver failure keeps
+//! every sample so far and is reported with its time and reason.
+
+use crate::build::{BuildError, Built, InitialValues};
+use clonk_gear::ContactState;
+use clonk_mbd::{Dae, DaePoint, GenAlpha, SolverStats};
+
+/// One entry of the event log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    /// Time \[s\] (the output instant at which it was seen).
+    pub t: f64,
+    /// `impact` (lash → flank), `lash_open` (flank → lash).
+    pub kind: &'static str,
+    /// Element name.
+    pub element: String,
+    /// Value: impact — approach speed |ẋ| \[m/s\] of the last sample in the
+    /// lash; lash_open — 0.
+    pub value: f64,
+    /// Unit of `value`.
+    pub unit: &'static str,
+    /// Flank engaged (impacts): `drive` or `coast`.
+    pub flank: &'static str,
+}
+
+/// Why a run stopped early.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFailure {
+    /// Time reached \[s\].
+    pub t: f64,
+    /// The solver's message.
+    pub reason: String,
+}
+
+/// A transient's output.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// Sample instants \[s\].
+    pub time: Vec<f64>,
+    /// Sensor channels, model order, each `time.len()` long.
+    pub channels: Vec<Vec<f64>>,
+    /// Contact events of the gear pairs.
+    pub events: Vec<Event>,
+    /// Solver work counters.
+    pub stats: SolverStats,
+    /// Largest |Φ| seen at the samples.
+    pub max_constraint_residual: f64,
+    /// Wall-clock time \[s\].
+    pub wall_time: f64,
+    /// Set when the solver failed before the end.
+    pub failure: Option<RunFailure>,
+}
+
+impl RunOutput {
+    /// Number of impacts of all gear pairs.
+    pub fn impacts(&self) -> usize {
+        self.events.iter().filter(|e| e.kind == "impact").count()
+    }
+    /// A channel by position of sensor `name` in `built`.
+    pub fn channel<'a>(&'a self, built: &Built, name: &str) -> Option<&'a [f64]> {
+        let k = built.sensors.iter().position(|s| s.name == name)?;
+        Some(&self.channels[k])
+    }
+}
+
+/// Integrates the load case of `built` from `init` to its duration.
+/// `progress(t)` is called after each output sample.
+pub fn run_transient(
+    built: &mut Built,
+    init: &InitialValues,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutput, BuildError> {
+    run_until(built, init, built.duration, progress)
+}
+
+/// As [`run_transient`], to `t_end` instead of the case's duration.
+pub fn run_until(
+    built: &mut Built,
+    init: &InitialValues,
+    t_end: f64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutput, BuildError> {
+    let start = std::time::Instant::now();
+    let item = format!("load case `{}`", built.case);
+    let mut gen = GenAlpha::new(&built.system, 0.0, &init.q, &init.v, built.integrator).map_err(
+        |source| BuildError::Mbd {
+            item: item.clone(),
+            source,
+        },
+    )?;
+    let rate = built.output_rate.unwrap_or(1000.0);
+    let n_out = ((t_end * rate) - 1e-9).ceil().max(1.0) as usize;
+    let ns = built.sensors.len();
+    let mut out = RunOutput {
+        time: Vec::with_capacity(n_out + 1),
+        channels: vec![Vec::with_capacity(n_out + 1); ns],
+        events: Vec::new(),
+        stats: SolverStats::default(),
+        max_constraint_residual: 0.0,
+        wall_time: 0.0,
+        failure: None,
+    };
+    let mut vals = vec![0.0; ns];
+    let mut phi = vec![0.0; built.system.sizes().n_c];
+    let mut states: Vec<ContactState> = Vec::new();
+    let mut last_rate: Vec<f64> = Vec::new();
+    let mut sample = |built: &Built, gen: &GenAlpha, out: &mut RunOutput| {
+        let s = gen.state();
+        built.read_sensors_into(s.t, s.q, s.v, s.vdot, &mut vals);
+        out.time.push(s.t);
+        for (c, v) in out.channels.iter_mut().zip(&vals) {
+            c.push(*v);
+        }
+        built.system.constraints_into(s.t, s.q, &mut phi);
+        let r = phi.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        out.max_constraint_residual = out.max_constraint_residual.max(r);
+        for g in 0..built.gears.len() {
+            let o = built.gear_output(g, s.q, s.v);
+            if states.len() <= g {
+                states.push(o.state);
+                last_rate.push(o.x_rate);
+                continue;
+            }
+            let was = states[g];
+            if was == ContactState::Lash && o.state != ContactState::Lash {
+                out.events.push(Event {
+                    t: s.t,
+                    kind: "impact",
+                    element: built.gears[g].name.clone(),
+                    value: last_rate[g].abs(),
+                    unit: "m/s",
+                    flank: if o.state == ContactState::Drive {
+                        "drive"
+                    } else {
+                        "coast"
+                    },
+                });
+            } else if was != ContactState::Lash && o.state == ContactState::Lash {
+                out.events.push(Event {
+                    t: s.t,
+                    kind: "lash_open",
+                    element: built.gears[g].name.clone(),
+                    value: 0.0,
+                    unit: "m/s",
+                    flank: "",
+                });
+            }
+            states[g] = o.state;
+            last_rate[g] = o.x_rate;
+        }
+    };
+    sample(built, &gen, &mut out);
+    for k in 1..=n_out {
+        let t_next = (k as f64 / rate).min(t_end);
+        if let Err(e) = gen.run(&mut built.system, t_next, |_| {}) {
+            out.failure = Some(RunFailure {
+                t: gen.state().t,
+                reason: e.to_string(),
+            });
+            break;
+        }
+        sample(built, &gen, &mut out);
+        progress(t_next);
+    }
+    out.stats = gen.stats();
+    out.wall_time = start.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// One linearised mode in the model's joint coordinates.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct JointMode {
+    /// Damped natural frequency Im s / 2π \[Hz\].
+    pub frequency: f64,
+    /// Undamped natural frequency |s| / 2π \[Hz\].
+    pub natural_frequency: f64,
+    /// Damping ratio −Re s / |s|.
+    pub damping_ratio: f64,
+    /// Shape magnitudes over [`Modes::coordinates`], unit Euclidean norm.
+    pub magnitude: Vec<f64>,
+    /// Shape phases relative to the largest component \[rad\].
+    pub phase: Vec<f64>,
+}
+
+/// The linearised modes of a built model.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Modes {
+    /// Joint names of the coordinates (single-axis rotational joints).
+    pub coordinates: Vec<String>,
+    /// Independent coordinates after constraint elimination.
+    pub n_dof: usize,
+    /// Oscillatory modes (Im s > 0) by frequency; real (overdamped or
+    /// rigid-body) roots are left out.
+    pub modes: Vec<JointMode>,
+}
+
+/// Linearises about the initial state (normally the static equilibrium)
+/// and expresses the shapes in the joint coordinates.
+pub fn eigen(built: &Built, init: &InitialValues) -> Result<Modes, BuildError> {
+    let n = built.system.sizes();
+    let vdot = vec![0.0; n.n_v];
+    let x = DaePoint {
+        t: 0.0,
+        q: &init.q,
+        v: &init.v,
+        vdot: &vdot,
+        lambda: &init.lambda,
+    };
+    let lin =
+        clonk_mbd::linear::linearize(&built.system, &x).map_err(|source| BuildError::Mbd {
+            item: format!("load case `{}`: linearisation", built.case),
+            source,
+        })?;
+    let rows = built.joint_rate_rows(&init.q);
+    let coords: Vec<usize> = (0..rows.len()).filter(|&j| rows[j].is_some()).collect();
+    let mut modes = Vec::new();
+    for m in &lin.modes {
+        if m.im <= 1e-9 * m.omega_n.max(1.0) {
+            continue;
+        }
+        let mut z: Vec<(f64, f64)> = coords
+            .iter()
+            .map(|&j| {
+                let r = rows[j].as_ref().unwrap();
+                let (mut re, mut im) = (0.0, 0.0);
+                for (k, c) in r.iter().enumerate() {
+                    re += c * m.shape[k].0;
+                    im += c * m.shape[k].1;
+                }
+                (re, im)
+            })
+            .collect();
+        let norm = z.iter().map(|(a, b)| a * a + b * b).sum::<f64>().sqrt();
+        if norm > 0.0 {
+            z.iter_mut().for_each(|(a, b)| {
+                *a /= norm;
+                *b /= norm;
+            });
+        }
+        let kmax = (0..z.len())
+            .max_by(|&a, &b| (z[a].0.hypot(z[a].1)).total_cmp(&z[b].0.hypot(z[b].1)))
+            .unwrap_or(0);
+        let p0 = z.get(kmax).map(|(a, b)| b.atan2(*a)).unwrap_or(0.0);
+        modes.push(JointMode {
+            frequency: m.im / (2.0 * std::f64::consts::PI),
+            natural_frequency: m.omega_n / (2.0 * std::f64::consts::PI),
+            damping_ratio: m.zeta,
+            magnitude: z.iter().map(|(a, b)| a.hypot(*b)).collect(),
+            phase: z
+                .iter()
+                .map(|(a, b)| {
+                    let mut p = b.atan2(*a) - p0;
+                    while p > std::f64::consts::PI {
+                        p -= 2.0 * std::f64::consts::PI;
+                    }
+                    while p <= -std::f64::consts::PI {
+                        p += 2.0 * std::f64::consts::PI;
+                    }
+                    p
+                })
+                .collect(),
+        });
+    }
+    Ok(Modes {
+        coordinates: coords
+            .iter()
+            .map(|&j| built.joints[j].name.clone())
+            .collect(),
+        n_dof: lin.n_dof,
+        modes,
+    })
+}
