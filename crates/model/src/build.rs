@@ -1165,27 +1165,31 @@ impl Built {
         match self.initial_kind {
             InitialState::Static => {
                 v.iter_mut().for_each(|x| *x = 0.0);
-                // Continuation: first with a soft spring ε (q − q₀) on
-                // every body, so that parts held only through a gear lash
-                // (zero stiffness in the dead zone) move onto the flank,
-                // then without it from there.
-                let soft = Anchored {
-                    sys,
-                    q0: q.clone(),
-                    eps: 1e-6 * self.stiffness_scale(&q),
-                };
+                // Continuation: first with springs ε (q − q₀) on every body,
+                // ε = 10⁻¹, 10⁻², 10⁻³ of the largest tangent stiffness, each
+                // anchored at the previous stage's solution, so that parts
+                // held only through a gear lash (zero stiffness in the dead
+                // zone) move onto the flank in bounded steps; then without.
+                let kmax = self.stiffness_scale(&q);
                 let what = format!("{item}: static equilibrium");
-                mbd(
-                    &what,
-                    clonk_mbd::assembly::static_equilibrium(
-                        &soft,
-                        0.0,
-                        &mut q,
-                        &mut lambda,
-                        1e-9,
-                        100,
-                    ),
-                )?;
+                for eps in [1e-1, 1e-2, 1e-3] {
+                    let soft = Anchored {
+                        sys,
+                        q0: q.clone(),
+                        eps: eps * kmax,
+                    };
+                    mbd(
+                        &what,
+                        clonk_mbd::assembly::static_equilibrium(
+                            &soft,
+                            0.0,
+                            &mut q,
+                            &mut lambda,
+                            1e-9,
+                            100,
+                        ),
+                    )?;
+                }
                 mbd(
                     &what,
                     clonk_mbd::assembly::static_equilibrium(
