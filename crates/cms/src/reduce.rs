@@ -1,0 +1,781 @@
+//! Craig–Bampton reduction and orthonormalisation (seed 001 §3.1, eq. 3–9).
+//!
+//! Data flow (one call of [`reduce`]):
+//!
+//! ```text
+//! ShellModel ──assemble──▶ K, M (full, 6/node) ──RBE2 (T)──▶ K_r, M_r
+//!   partition r = B (masters, 6k) ∪ I (interior)
+//!   K_II = L Lᵀ (sparse Cholesky, once) ──▶ Φ_IC = −K_II⁻¹ K_IB   (constraint modes)
+//!   eigen(K_II, M_II) ──▶ Φ_IN, λ                                  (fixed-interface modes)
+//!   Ψ = [[I, 0], [Φ_IC, Φ_IN]]  (eq. 5);  M̂ = Ψᵀ M_r Ψ,  K̂ = Ψᵀ K_r Ψ  (eq. 6)
+//!   q = G p,  p = (α rigid, β relative boundary, q_N)                (rigid modes exact)
+//!   elastic: K_ee x = λ (M_ee − M_er M_rr⁻¹ M_re) x                   (eq. 7, deflated)
+//!   N = G [−M_rr⁻¹ M_re X; X]  (eq. 8);  Φ* = T Ψ N  (eq. 9)
+//!   invariants from M and Φ*, shapes at interface and output nodes
+//! ```
+
+use std::time::{Duration, Instant};
+
+use clonk_fem::eigen::{self, EigenOptions, Want};
+use clonk_fem::{Assembly, Constraints, Reduction, ShellModel};
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::{Accum, Mat, MatRef, Par, Side};
+
+use crate::error::CmsError;
+use crate::{cross, Invariants, ModeSelection, NodeShapes, SelectionRecord, Source, Superelement};
+
+/// What to reduce and how.
+#[derive(Clone, Debug)]
+pub struct ReduceOptions {
+    /// Component name (for the superelement and for messages).
+    pub name: String,
+    /// Interfaces: name and mesh node index of the RBE2 master node (the
+    /// mesh's RBE2 ties must tie the ring to it; see
+    /// [`crate::add_ring_interface`]). Order = order of the boundary DOFs.
+    pub interfaces: Vec<(String, usize)>,
+    /// Output nodes: name and mesh node index (not a slave of a tie is
+    /// not required: any node's motion is recovered from the full field).
+    pub outputs: Vec<(String, usize)>,
+    /// How many modes to keep.
+    pub selection: ModeSelection,
+    /// Modal damping ratio of every kept mode.
+    pub damping: f64,
+    /// Compute I9 (`(3nq)²` numbers, the second-order term of the inertia
+    /// tensor; ADAMS leaves it out by default).
+    pub second_order_invariants: bool,
+}
+
+impl ReduceOptions {
+    /// Options with interfaces, no output nodes, 0.5 % damping and all nine
+    /// invariants.
+    pub fn new(name: &str, interfaces: Vec<(String, usize)>, selection: ModeSelection) -> Self {
+        Self {
+            name: name.to_string(),
+            interfaces,
+            outputs: Vec::new(),
+            selection,
+            damping: 0.005,
+            second_order_invariants: true,
+        }
+    }
+}
+
+/// Work figures and checks of one reduction.
+#[derive(Clone, Debug, Default)]
+pub struct ReduceStats {
+    pub assembly: Duration,
+    /// Sparse Cholesky of K_II and the constraint-mode solves.
+    pub constraint_modes: Duration,
+    /// Fixed-interface eigen solve.
+    pub eigen: Duration,
+    /// Ψ, M̂, K̂.
+    pub projection: Duration,
+    /// Rigid-body split and the reduced eigen solve.
+    pub orthonormalisation: Duration,
+    /// Full-field shapes and invariants.
+    pub invariants: Duration,
+    pub total: Duration,
+    /// Eigen solver work (factorisations, Lanczos runs).
+    pub eigen_stats: eigen::EigenStats,
+    /// max |Nᵀ M̂ N − I|.
+    pub orthonormality_mass: f64,
+    /// max |Nᵀ K̂ N − diag ω²| / max ω².
+    pub orthonormality_stiffness: f64,
+    /// ‖K̂ R‖ / ‖K̂‖ for the six rigid-body vectors R (round-off only).
+    pub rigid_residual: f64,
+}
+
+/// The Craig–Bampton matrices of eq. 6 and the rigid-body vectors, for
+/// checks: coordinates are `6k` boundary DOFs (interface order, `ux…rz`)
+/// followed by the fixed-interface modal coordinates.
+#[derive(Clone, Debug)]
+pub struct CraigBampton {
+    pub m_hat: Mat<f64>,
+    pub k_hat: Mat<f64>,
+    /// The six rigid-body motions (about the frame origin) in these
+    /// coordinates, `r × 6`: `q_C` = rigid motion of the masters, `q_N = 0`.
+    pub rigid: Mat<f64>,
+    /// Fixed-interface eigenvalues λ = ω² (rad²/s²).
+    pub fixed_interface_eigenvalues: Vec<f64>,
+    /// Orthonormal elastic modes in these coordinates, `r × nq`.
+    pub n: Mat<f64>,
+}
+
+fn fem_err(name: &str) -> impl Fn(clonk_fem::FemError) -> CmsError + '_ {
+    move |source| CmsError::Fem {
+        component: name.to_string(),
+        source,
+    }
+}
+
+/// Reduces `model` to a superelement.
+pub fn reduce(
+    model: &ShellModel,
+    opts: &ReduceOptions,
+) -> Result<(Superelement, ReduceStats), CmsError> {
+    let (se, stats, _) = reduce_with_basis(model, opts)?;
+    Ok((se, stats))
+}
+
+/// [`reduce`], also returning the Craig–Bampton matrices.
+pub fn reduce_with_basis(
+    model: &ShellModel,
+    opts: &ReduceOptions,
+) -> Result<(Superelement, ReduceStats, CraigBampton), CmsError> {
+    let t_start = Instant::now();
+    let name = opts.name.as_str();
+    let mesh = &model.mesh;
+    let nn = mesh.nodes.len();
+    let node_err = |item: &str, reason: String| CmsError::Node {
+        component: name.to_string(),
+        item: item.to_string(),
+        reason,
+    };
+    let sel_err = |reason: String| CmsError::Selection {
+        component: name.to_string(),
+        selection: opts.selection.describe(),
+        reason,
+    };
+    let num_err = |step: &'static str, reason: String| CmsError::Numerical {
+        component: name.to_string(),
+        step,
+        reason,
+    };
+    if opts.interfaces.is_empty() {
+        return Err(node_err(
+            "interfaces",
+            "a superelement needs at least one interface".into(),
+        ));
+    }
+    if !(opts.damping.is_finite() && (0.0..1.0).contains(&opts.damping)) {
+        return Err(node_err(
+            "damping",
+            format!("modal damping ratio {} is not in [0, 1)", opts.damping),
+        ));
+    }
+    for (i, (iname, node)) in opts.interfaces.iter().enumerate() {
+        if *node >= nn {
+            return Err(node_err(
+                &format!("interface {iname}"),
+                format!("master node index {node} is outside the mesh ({nn} nodes)"),
+            ));
+        }
+        if opts.interfaces[..i]
+            .iter()
+            .any(|(n2, m2)| n2 == iname || m2 == node)
+        {
+            return Err(node_err(
+                &format!("interface {iname}"),
+                "name or master node used twice".into(),
+            ));
+        }
+    }
+    for (oname, node) in &opts.outputs {
+        if *node >= nn {
+            return Err(node_err(
+                &format!("output {oname}"),
+                format!("node index {node} is outside the mesh ({nn} nodes)"),
+            ));
+        }
+    }
+    let nb = 6 * opts.interfaces.len();
+    let nfix_count = match opts.selection {
+        ModeSelection::Count(c) => {
+            let extra = nb - 6;
+            if c < extra {
+                return Err(sel_err(format!(
+                    "{} interfaces give {extra} elastic boundary modes; at least that many must be kept",
+                    opts.interfaces.len()
+                )));
+            }
+            Some(c - extra)
+        }
+        ModeSelection::MaxFrequency(f) => {
+            if !(f.is_finite() && f > 0.0) {
+                return Err(sel_err("the frequency must be positive".into()));
+            }
+            None
+        }
+    };
+
+    // Assembly and the RBE2 transformation.
+    let t0 = Instant::now();
+    let asm = Assembly::new(model).map_err(fem_err(name))?;
+    let k = asm.stiffness(model).map_err(fem_err(name))?;
+    let m = asm.mass(model).map_err(fem_err(name))?;
+    let cons = Constraints::from_mesh(mesh).map_err(fem_err(name))?;
+    let red = Reduction::new(&mesh.nodes, &cons).map_err(fem_err(name))?;
+    let kr = red.reduce_matrix(&k).map_err(fem_err(name))?;
+    let mr = red.reduce_matrix(&m).map_err(fem_err(name))?;
+    let nr = red.nreduced();
+    let t_asm = t0.elapsed();
+
+    // Partition: boundary DOFs in interface order, interior in reduced order.
+    let mut bdofs = Vec::with_capacity(nb);
+    for (iname, node) in &opts.interfaces {
+        for c in 0..6u8 {
+            let r = red.reduced_index(*node, c).ok_or_else(|| {
+                node_err(
+                    &format!("interface {iname}"),
+                    format!(
+                        "master node {} component {} is not a free DOF (fixed, or a slave of another tie)",
+                        mesh.node_ids.get(*node).copied().unwrap_or(*node as u64),
+                        crate::COMPONENTS[c as usize]
+                    ),
+                )
+            })?;
+            bdofs.push(r);
+        }
+    }
+    let mut local = vec![usize::MAX; nr]; // interior index, or MAX for boundary
+    let mut is_b = vec![usize::MAX; nr];
+    for (bi, &r) in bdofs.iter().enumerate() {
+        is_b[r] = bi;
+    }
+    let mut idofs = Vec::with_capacity(nr - nb);
+    for r in 0..nr {
+        if is_b[r] == usize::MAX {
+            local[r] = idofs.len();
+            idofs.push(r);
+        }
+    }
+    let ni = idofs.len();
+    let (k_ii, k_ib, k_bb) = partition(&kr, &idofs, &local, &is_b, nb);
+    let (m_ii, m_ib, m_bb) = partition(&mr, &idofs, &local, &is_b, nb);
+
+    // Constraint modes: one sparse Cholesky of K_II, nb solves.
+    let t0 = Instant::now();
+    let llt = k_ii.sp_cholesky(Side::Lower).map_err(|e| {
+        num_err(
+            "sparse Cholesky of K_II",
+            format!("{e:?}: the interior is not restrained by the interfaces (a mechanism)"),
+        )
+    })?;
+    let mut phi_ic = llt.solve(&k_ib);
+    for v in phi_ic.col_iter_mut() {
+        for x in v.iter_mut() {
+            *x = -*x;
+        }
+    }
+    let t_cm = t0.elapsed();
+
+    // Fixed-interface normal modes.
+    let t0 = Instant::now();
+    let want = match (opts.selection, nfix_count) {
+        (_, Some(n)) => Want::First(n),
+        (ModeSelection::MaxFrequency(f), None) => Want::below_hz(f),
+        _ => unreachable!(),
+    };
+    let modes = if matches!(want, Want::First(0)) {
+        eigen::Modes {
+            eigenvalues: Vec::new(),
+            vectors: Mat::zeros(ni, 0),
+            residuals: Vec::new(),
+            stats: Default::default(),
+        }
+    } else {
+        eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &EigenOptions::new(want)).map_err(|source| {
+            CmsError::Eigen {
+                component: name.to_string(),
+                source,
+            }
+        })?
+    };
+    let nfix = modes.eigenvalues.len();
+    if let Some(n) = nfix_count {
+        if nfix != n {
+            return Err(sel_err(format!(
+                "the eigen solver returned {nfix} of {n} modes"
+            )));
+        }
+    }
+    let t_eig = t0.elapsed();
+
+    // Ψ (eq. 5) in reduced-DOF rows, M̂ and K̂ (eq. 6).
+    let t0 = Instant::now();
+    let r = nb + nfix;
+    let mut psi = Mat::<f64>::zeros(nr, r);
+    for (bi, &row) in bdofs.iter().enumerate() {
+        psi[(row, bi)] = 1.0;
+    }
+    for (li, &row) in idofs.iter().enumerate() {
+        for c in 0..nb {
+            psi[(row, c)] = phi_ic[(li, c)];
+        }
+        for j in 0..nfix {
+            psi[(row, nb + j)] = modes.vectors[(li, j)];
+        }
+    }
+    let par = Par::Seq;
+    let mut y = Mat::<f64>::zeros(nr, r);
+    sparse_dense_matmul(
+        y.as_mut(),
+        Accum::Replace,
+        mr.as_ref(),
+        psi.as_ref(),
+        1.0,
+        par,
+    );
+    let m_hat = symmetrise(&(psi.transpose() * &y));
+    sparse_dense_matmul(
+        y.as_mut(),
+        Accum::Replace,
+        kr.as_ref(),
+        psi.as_ref(),
+        1.0,
+        par,
+    );
+    let k_hat = symmetrise(&(psi.transpose() * &y));
+    drop(y);
+    let _ = (&m_ib, &m_bb, &k_bb);
+    let t_proj = t0.elapsed();
+
+    // Rigid-body motions in CB coordinates and the basis change G.
+    let t0 = Instant::now();
+    let positions: Vec<[f64; 3]> = opts
+        .interfaces
+        .iter()
+        .map(|(_, n)| mesh.nodes[*n])
+        .collect();
+    let mut rigid = Mat::<f64>::zeros(r, 6);
+    for (ii, p) in positions.iter().enumerate() {
+        for a in 0..3 {
+            // translation a
+            rigid[(6 * ii + a, a)] = 1.0;
+            // rotation about e_a: u = e_a × p, θ = e_a
+            let mut e = [0.0; 3];
+            e[a] = 1.0;
+            let u = cross(e, *p);
+            for c in 0..3 {
+                rigid[(6 * ii + c, 3 + a)] = u[c];
+            }
+            rigid[(6 * ii + 3 + a, 3 + a)] = 1.0;
+        }
+    }
+    // G = [R | E], E = unit vectors of all boundary DOFs but the first
+    // interface's, and of all modal coordinates.
+    let mut g = Mat::<f64>::zeros(r, r);
+    for i in 0..r {
+        for j in 0..6 {
+            g[(i, j)] = rigid[(i, j)];
+        }
+    }
+    for j in 6..r {
+        g[(j, j)] = 1.0;
+    }
+    let mt = symmetrise(&(g.transpose() * &m_hat * &g));
+    let kt = symmetrise(&(g.transpose() * &k_hat * &g));
+    let kmax = max_abs(kt.as_ref());
+    let mut rres: f64 = 0.0;
+    for i in 0..r {
+        for j in 0..6 {
+            rres = rres.max(kt[(i, j)].abs());
+        }
+    }
+    let rigid_residual = if kmax > 0.0 { rres / kmax } else { 0.0 };
+    let ne = r - 6;
+    let m_rr = Mat::from_fn(6, 6, |i, j| mt[(i, j)]);
+    let m_re = Mat::from_fn(6, ne, |i, j| mt[(i, 6 + j)]);
+    let m_ee = Mat::from_fn(ne, ne, |i, j| mt[(6 + i, 6 + j)]);
+    let k_ee = Mat::from_fn(ne, ne, |i, j| kt[(6 + i, 6 + j)]);
+    let rr_llt = m_rr.llt(Side::Lower).map_err(|e| {
+        num_err(
+            "rigid-body mass matrix",
+            format!("not positive definite: {e:?}"),
+        )
+    })?;
+    let w = rr_llt.solve(&m_re); // M_rr⁻¹ M_re
+    let schur = symmetrise(&(&m_ee - m_re.transpose() * &w));
+    let (lam, x) = generalized_eigen(&k_ee, &schur)
+        .map_err(|reason| num_err("reduced eigenproblem (eq. 7)", reason))?;
+    // N = G [−W X; X]
+    let mut p = Mat::<f64>::zeros(r, ne);
+    let wx = &w * &x;
+    for j in 0..ne {
+        for i in 0..6 {
+            p[(i, j)] = -wx[(i, j)];
+        }
+        for i in 0..ne {
+            p[(6 + i, j)] = x[(i, j)];
+        }
+    }
+    let mut n = &g * &p;
+    // Sign convention: the largest entry of each column is positive.
+    for j in 0..ne {
+        let mut best = 0.0f64;
+        for i in 0..r {
+            if n[(i, j)].abs() > best.abs() {
+                best = n[(i, j)];
+            }
+        }
+        if best < 0.0 {
+            for i in 0..r {
+                n[(i, j)] = -n[(i, j)];
+            }
+        }
+    }
+    let check_m = n.transpose() * &m_hat * &n;
+    let check_k = n.transpose() * &k_hat * &n;
+    let lmax = lam.iter().copied().fold(0.0f64, |a, b| a.max(b.abs()));
+    let mut om: f64 = 0.0;
+    let mut ok: f64 = 0.0;
+    for i in 0..ne {
+        for j in 0..ne {
+            let tm = if i == j { 1.0 } else { 0.0 };
+            let tk = if i == j { lam[i] } else { 0.0 };
+            om = om.max((check_m[(i, j)] - tm).abs());
+            ok = ok.max((check_k[(i, j)] - tk).abs() / lmax.max(f64::MIN_POSITIVE));
+        }
+    }
+    if let Some(&l0) = lam.first() {
+        if l0 <= 0.0 {
+            return Err(num_err(
+                "orthonormalisation",
+                format!(
+                    "the lowest elastic eigenvalue is {l0:e} rad²/s²: the component has a mechanism beyond the six rigid-body modes"
+                ),
+            ));
+        }
+    }
+    let t_orth = t0.elapsed();
+
+    // Full-field shapes and invariants.
+    let t0 = Instant::now();
+    let phi_r = &psi * &n; // nr × ne
+    drop(psi);
+    let nfull = red.nfull();
+    let tm = red.transformation();
+    let mut phi = Mat::<f64>::zeros(nfull, ne);
+    sparse_dense_matmul(
+        phi.as_mut(),
+        Accum::Replace,
+        tm.as_ref(),
+        phi_r.as_ref(),
+        1.0,
+        par,
+    );
+    let inv = invariants(&m, &mesh.nodes, phi.as_ref(), opts.second_order_invariants);
+    let node_shapes = |label: &str, node: usize, rows: &dyn Fn(usize, usize) -> f64| NodeShapes {
+        name: label.to_string(),
+        node_id: mesh.node_ids.get(node).copied().unwrap_or(node as u64 + 1),
+        position: mesh.nodes[node],
+        shapes: (0..6)
+            .flat_map(|c| (0..ne).map(move |j| (c, j)))
+            .map(|(c, j)| rows(c, j))
+            .collect(),
+    };
+    let interfaces: Vec<NodeShapes> = opts
+        .interfaces
+        .iter()
+        .map(|(iname, node)| node_shapes(iname, *node, &|c, j| phi[(6 * node + c, j)]))
+        .collect();
+    let outputs: Vec<NodeShapes> = opts
+        .outputs
+        .iter()
+        .map(|(oname, node)| node_shapes(oname, *node, &|c, j| phi[(6 * node + c, j)]))
+        .collect();
+    let t_inv = t0.elapsed();
+
+    let fixed_hz: Vec<f64> = modes.frequencies_hz();
+    let omega2 = lam.clone();
+    let highest_hz = omega2
+        .last()
+        .map(|w| w.sqrt() / std::f64::consts::TAU)
+        .unwrap_or(0.0);
+    let section = &model.section;
+    let se = Superelement {
+        name: name.to_string(),
+        damping: vec![opts.damping; ne],
+        omega2,
+        interfaces,
+        outputs,
+        invariants: inv,
+        selection: SelectionRecord {
+            rule: opts.selection,
+            fixed_interface_modes: nfix,
+            fixed_interface_hz: fixed_hz,
+            boundary_dofs: nb,
+            rigid_modes: 6,
+            highest_hz,
+        },
+        source: Source {
+            mesh: mesh
+                .source
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+            nodes: nn,
+            dofs: nr,
+            e: section.material.e,
+            nu: section.material.nu,
+            rho: section.material.rho,
+            thickness: section.thickness,
+        },
+    };
+    let stats = ReduceStats {
+        assembly: t_asm,
+        constraint_modes: t_cm,
+        eigen: t_eig,
+        projection: t_proj,
+        orthonormalisation: t_orth,
+        invariants: t_inv,
+        total: t_start.elapsed(),
+        eigen_stats: modes.stats.clone(),
+        orthonormality_mass: om,
+        orthonormality_stiffness: ok,
+        rigid_residual,
+    };
+    let cb = CraigBampton {
+        m_hat,
+        k_hat,
+        rigid,
+        fixed_interface_eigenvalues: modes.eigenvalues.clone(),
+        n,
+    };
+    Ok((se, stats, cb))
+}
+
+/// Splits a reduced matrix into the sparse interior block and the dense
+/// interior–boundary and boundary–boundary blocks.
+fn partition(
+    a: &SparseColMat<usize, f64>,
+    idofs: &[usize],
+    local: &[usize],
+    is_b: &[usize],
+    nb: usize,
+) -> (SparseColMat<usize, f64>, Mat<f64>, Mat<f64>) {
+    let ni = idofs.len();
+    let cp = a.symbolic().col_ptr();
+    let ri = a.symbolic().row_idx();
+    let v = a.val();
+    let mut col_ptr = Vec::with_capacity(ni + 1);
+    col_ptr.push(0usize);
+    let mut rows = Vec::new();
+    let mut vals = Vec::new();
+    let mut ib = Mat::<f64>::zeros(ni, nb);
+    let mut bb = Mat::<f64>::zeros(nb, nb);
+    for col in 0..a.ncols() {
+        let cb = is_b[col];
+        for p in cp[col]..cp[col + 1] {
+            let row = ri[p];
+            let rb = is_b[row];
+            match (rb == usize::MAX, cb == usize::MAX) {
+                (true, true) => {
+                    rows.push(local[row]);
+                    vals.push(v[p]);
+                }
+                (true, false) => ib[(local[row], cb)] = v[p],
+                (false, false) => bb[(rb, cb)] = v[p],
+                (false, true) => {}
+            }
+        }
+        if cb == usize::MAX {
+            col_ptr.push(rows.len());
+        }
+    }
+    let sym = SymbolicSparseColMat::new_checked(ni, ni, col_ptr, None, rows);
+    (SparseColMat::new(sym, vals), ib, bb)
+}
+
+fn symmetrise(a: &Mat<f64>) -> Mat<f64> {
+    Mat::from_fn(a.nrows(), a.ncols(), |i, j| 0.5 * (a[(i, j)] + a[(j, i)]))
+}
+
+fn max_abs(a: MatRef<'_, f64>) -> f64 {
+    let mut m: f64 = 0.0;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            m = m.max(a[(i, j)].abs());
+        }
+    }
+    m
+}
+
+/// Dense `K x = λ M x` for symmetric K and SPD M: eigenvalues ascending,
+/// `Xᵀ M X = I`.
+pub(crate) fn generalized_eigen(
+    k: &Mat<f64>,
+    m: &Mat<f64>,
+) -> Result<(Vec<f64>, Mat<f64>), String> {
+    let n = k.nrows();
+    if n == 0 {
+        return Ok((Vec::new(), Mat::zeros(0, 0)));
+    }
+    let llt = m
+        .llt(Side::Lower)
+        .map_err(|e| format!("mass matrix not positive definite: {e:?}"))?;
+    let l = llt.L().to_owned();
+    // A = L⁻¹ K L⁻ᵀ
+    let mut x = k.clone();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+        l.as_ref(),
+        x.as_mut(),
+        Par::Seq,
+    );
+    let mut a = x.transpose().to_owned();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+        l.as_ref(),
+        a.as_mut(),
+        Par::Seq,
+    );
+    let a = symmetrise(&a);
+    let evd = a
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| format!("symmetric eigen solve failed: {e:?}"))?;
+    let lam: Vec<f64> = (0..n).map(|i| evd.S().column_vector()[i]).collect();
+    let mut v = evd.U().to_owned();
+    // X = L⁻ᵀ U
+    faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+        l.transpose(),
+        v.as_mut(),
+        Par::Seq,
+    );
+    Ok((lam, v))
+}
+
+/// `v ↦ e_a × v` node by node on translations and rotations of a full
+/// (6 per node) field column.
+fn cross_field(a: usize, src: MatRef<'_, f64>, dst: &mut Mat<f64>, dst_col0: usize) {
+    let nn = src.nrows() / 6;
+    let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+    for j in 0..src.ncols() {
+        for p in 0..nn {
+            for off in [0, 3] {
+                let base = 6 * p + off;
+                // e_a × v = (…): component b gets −v_c, component c gets v_b
+                dst[(base + a, dst_col0 + j)] = 0.0;
+                dst[(base + b, dst_col0 + j)] = -src[(base + c, j)];
+                dst[(base + c, dst_col0 + j)] = src[(base + b, j)];
+            }
+        }
+    }
+}
+
+/// The nine invariants from the full mass matrix and the full-field
+/// elastic modes `phi` (nfull × nq).
+fn invariants(
+    m: &SparseColMat<usize, f64>,
+    nodes: &[[f64; 3]],
+    phi: MatRef<'_, f64>,
+    second_order: bool,
+) -> Invariants {
+    let nfull = m.nrows();
+    let nq = phi.ncols();
+    let par = Par::Seq;
+    // Rigid fields: translations e_a, rotations about e_a (u = e_a × x, θ = e_a).
+    let mut rf = Mat::<f64>::zeros(nfull, 6);
+    for (p, x) in nodes.iter().enumerate() {
+        for a in 0..3 {
+            rf[(6 * p + a, a)] = 1.0;
+            let mut e = [0.0; 3];
+            e[a] = 1.0;
+            let u = cross(e, *x);
+            for c in 0..3 {
+                rf[(6 * p + c, 3 + a)] = u[c];
+            }
+            rf[(6 * p + 3 + a, 3 + a)] = 1.0;
+        }
+    }
+    let mut mr = Mat::<f64>::zeros(nfull, 6);
+    sparse_dense_matmul(
+        mr.as_mut(),
+        Accum::Replace,
+        m.as_ref(),
+        rf.as_ref(),
+        1.0,
+        par,
+    );
+    let rr = rf.transpose() * &mr; // 6 × 6
+    let mass = (rr[(0, 0)] + rr[(1, 1)] + rr[(2, 2)]) / 3.0;
+    // tᵀ M r_b = ∫ρ e_a·(e_b × x) = ε_abc S_c
+    let first_moment = [
+        0.5 * (rr[(1, 5)] - rr[(2, 4)]),
+        0.5 * (rr[(2, 3)] - rr[(0, 5)]),
+        0.5 * (rr[(0, 4)] - rr[(1, 3)]),
+    ];
+    let mut inertia = [[0.0; 3]; 3];
+    for (a, row) in inertia.iter_mut().enumerate() {
+        for (b, v) in row.iter_mut().enumerate() {
+            *v = 0.5 * (rr[(3 + a, 3 + b)] + rr[(3 + b, 3 + a)]);
+        }
+    }
+    let rp = mr.transpose() * phi; // 6 × nq
+    let mut i3 = vec![0.0; 3 * nq];
+    let mut i4 = vec![0.0; 3 * nq];
+    for a in 0..3 {
+        for j in 0..nq {
+            i3[a * nq + j] = rp[(a, j)];
+            i4[a * nq + j] = rp[(3 + a, j)];
+        }
+    }
+    let mut mphi = Mat::<f64>::zeros(nfull, nq);
+    sparse_dense_matmul(mphi.as_mut(), Accum::Replace, m.as_ref(), phi, 1.0, par);
+    let g6 = phi.transpose() * &mphi;
+    let i6: Vec<f64> = (0..nq * nq).map(|t| g6[(t / nq, t % nq)]).collect();
+    // C Φ: columns a·nq + j hold e_a × φ_j.
+    let mut cphi = Mat::<f64>::zeros(nfull, 3 * nq);
+    for a in 0..3 {
+        cross_field(a, phi, &mut cphi, a * nq);
+    }
+    // I5: (3j + a, k) = (e_a × φ_j)ᵀ M φ_k
+    let g5 = cphi.transpose() * &mphi; // (3nq) × nq, row a·nq + j
+    let mut i5 = vec![0.0; 3 * nq * nq];
+    for j in 0..nq {
+        for a in 0..3 {
+            for kk in 0..nq {
+                i5[(3 * j + a) * nq + kk] = g5[(a * nq + j, kk)];
+            }
+        }
+    }
+    drop(mphi);
+    // I8_j(a, b) = −(M r_a)ᵀ (e_b × φ_j)
+    let g8 = mr.transpose() * &cphi; // 6 × 3nq
+    let mut i8 = vec![0.0; 3 * nq * 3];
+    for j in 0..nq {
+        for a in 0..3 {
+            for b in 0..3 {
+                i8[(3 * j + a) * 3 + b] = -g8[(3 + a, b * nq + j)];
+            }
+        }
+    }
+    let mut i9 = Vec::new();
+    if second_order {
+        // I9_jk(a, b) = (e_a × φ_j)ᵀ M (e_b × φ_k)
+        let mut mc = Mat::<f64>::zeros(nfull, 3 * nq);
+        sparse_dense_matmul(
+            mc.as_mut(),
+            Accum::Replace,
+            m.as_ref(),
+            cphi.as_ref(),
+            1.0,
+            par,
+        );
+        let g9 = cphi.transpose() * &mc;
+        let n3 = 3 * nq;
+        i9 = vec![0.0; n3 * n3];
+        for j in 0..nq {
+            for a in 0..3 {
+                for kk in 0..nq {
+                    for b in 0..3 {
+                        let v =
+                            0.5 * (g9[(a * nq + j, b * nq + kk)] + g9[(b * nq + kk, a * nq + j)]);
+                        i9[(3 * j + a) * n3 + 3 * kk + b] = v;
+                    }
+                }
+            }
+        }
+    }
+    Invariants {
+        mass,
+        first_moment,
+        inertia,
+        i3,
+        i4,
+        i5,
+        i6,
+        i8,
+        i9,
+    }
+}
