@@ -276,12 +276,27 @@ pub fn reduce_with_basis(
             stats: Default::default(),
         }
     } else {
-        eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &EigenOptions::new(want)).map_err(|source| {
-            CmsError::Eigen {
-                component: name.to_string(),
-                source,
+        // The fem solver refuses a shift that lands on an eigenvalue (which
+        // the exactly degenerate pairs of an axisymmetric tube make likely);
+        // a different basis size moves the shifts.
+        let mut eo = EigenOptions::new(want);
+        let mut attempt = 0;
+        loop {
+            match eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &eo) {
+                Ok(m) => break m,
+                Err(eigen::EigenError::Factorization { .. }) if attempt < 3 => {
+                    attempt += 1;
+                    eo.max_basis = eo.max_basis * 7 / 8 + attempt;
+                    eo.initial_shift = None;
+                }
+                Err(source) => {
+                    return Err(CmsError::Eigen {
+                        component: name.to_string(),
+                        source,
+                    })
+                }
             }
-        })?
+        }
     };
     let nfix = modes.eigenvalues.len();
     if let Some(n) = nfix_count {
