@@ -20,9 +20,15 @@ pub const SUPERELEMENT_SCHEMA: i64 = 1;
 const G: &str = "superelement";
 
 fn tree(path: &Path) -> impl Fn(clonk_signal::SignalError) -> CmsError + '_ {
-    move |e| CmsError::File {
-        file: path.to_path_buf(),
-        reason: e.to_string(),
+    move |e| {
+        // The signal layer's messages already start with the file name.
+        let text = e.to_string();
+        let prefix = format!("{}: ", path.display());
+        let reason = text.strip_prefix(&prefix).unwrap_or(&text).to_string();
+        CmsError::File {
+            file: path.to_path_buf(),
+            reason,
+        }
     }
 }
 
@@ -423,6 +429,7 @@ pub fn from_h5(f: &H5File, path: &Path) -> Result<Superelement, CmsError> {
         }
         let order: Vec<String> = match f.attr(&gp, "order").map_err(sig(&gp))? {
             Attr::Strs(v) => v.clone(),
+            Attr::Str(v) => vec![v.clone()],
             _ => return Err(bad(&gp, "attribute order is not a string array".into())),
         };
         let mut list = Vec::new();

@@ -289,6 +289,15 @@ pub fn reduce_with_basis(
                     eo.max_basis = eo.max_basis * 7 / 8 + attempt;
                     eo.initial_shift = None;
                 }
+                // "The first n" is ill-posed when modes n and n + 1 are a
+                // degenerate pair (no shift separates them): ask for one
+                // more and keep the first n (one member of the pair).
+                Err(eigen::EigenError::MissedModes { .. }) if attempt < 3 => {
+                    attempt += 1;
+                    if let Want::First(n) = eo.want {
+                        eo.want = Want::First(n + 1);
+                    }
+                }
                 Err(source) => {
                     return Err(CmsError::Eigen {
                         component: name.to_string(),
@@ -298,6 +307,14 @@ pub fn reduce_with_basis(
             }
         }
     };
+    let mut modes = modes;
+    if let Some(n) = nfix_count {
+        if modes.eigenvalues.len() > n {
+            modes.eigenvalues.truncate(n);
+            modes.residuals.truncate(n);
+            modes.vectors = modes.vectors.subcols(0, n).to_owned();
+        }
+    }
     let nfix = modes.eigenvalues.len();
     if let Some(n) = nfix_count {
         if nfix != n {
