@@ -19,7 +19,9 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10);
     for (n, m) in [(32, 64), (64, 128), (96, 192)] {
         let model = ShellModel::new(tube::tube(38.62e-3, 0.589, n, m), section);
-        group.bench_function(format!("pattern_{n}x{m}"), |b| b.iter(|| Assembly::new(&model).unwrap()));
+        group.bench_function(format!("pattern_{n}x{m}"), |b| {
+            b.iter(|| Assembly::new(&model).unwrap())
+        });
         let asm = Assembly::new(&model).unwrap();
         let mut val = vec![0.0; asm.symbolic().row_idx().len()];
         group.bench_function(format!("stiffness_{n}x{m}"), |b| {

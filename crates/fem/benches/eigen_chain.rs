@@ -31,7 +31,9 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     for n in [2_000usize, 20_000, 100_000] {
         let (k, m) = chain(n);
-        let w = 2.0 * (K / MASS).sqrt() * (60.5 * std::f64::consts::PI / (2.0 * (n as f64 + 1.0))).sin();
+        let w = 2.0
+            * (K / MASS).sqrt()
+            * (60.5 * std::f64::consts::PI / (2.0 * (n as f64 + 1.0))).sin();
         let opts = EigenOptions::new(Want::Below(w * w));
         let probe = solve(k.as_ref(), m.as_ref(), &opts).unwrap();
         assert_eq!(probe.eigenvalues.len(), 60);

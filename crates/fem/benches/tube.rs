@@ -8,7 +8,8 @@ pub fn tube(r: f64, len: f64, n: usize, m: usize) -> Mesh {
     for j in 0..=m {
         for i in 0..n {
             let a = std::f64::consts::TAU * i as f64 / n as f64;
-            mesh.nodes.push([r * a.cos(), r * a.sin(), len * j as f64 / m as f64]);
+            mesh.nodes
+                .push([r * a.cos(), r * a.sin(), len * j as f64 / m as f64]);
             mesh.node_ids.push(mesh.nodes.len() as u64);
         }
     }

@@ -167,10 +167,12 @@ impl Assembly {
             for b in 0..n {
                 let nb = &adj[el.nodes[b]];
                 for a in 0..n {
-                    let pos = nb.binary_search(&el.nodes[a]).map_err(|_| FemError::BadElement {
-                        element: el.id,
-                        reason: "node missing from its own adjacency".into(),
-                    })?;
+                    let pos = nb
+                        .binary_search(&el.nodes[a])
+                        .map_err(|_| FemError::BadElement {
+                            element: el.id,
+                            reason: "node missing from its own adjacency".into(),
+                        })?;
                     r[4 * a + b] = pos as u32;
                 }
             }
@@ -247,7 +249,11 @@ impl Assembly {
 
     /// Assembles the stiffness values into `val` (the pattern's length),
     /// overwriting it.
-    pub fn stiffness_values_into(&self, model: &ShellModel, val: &mut [f64]) -> Result<(), FemError> {
+    pub fn stiffness_values_into(
+        &self,
+        model: &ShellModel,
+        val: &mut [f64],
+    ) -> Result<(), FemError> {
         self.assemble_into(model, Kind::Stiffness, val)
     }
 
@@ -256,7 +262,12 @@ impl Assembly {
         self.assemble_into(model, Kind::Mass, val)
     }
 
-    fn assemble_into(&self, model: &ShellModel, kind: Kind, val: &mut [f64]) -> Result<(), FemError> {
+    fn assemble_into(
+        &self,
+        model: &ShellModel,
+        kind: Kind,
+        val: &mut [f64],
+    ) -> Result<(), FemError> {
         let nnz = self.symbolic.row_idx().len();
         if val.len() != nnz {
             return Err(FemError::BufferSize {
@@ -279,9 +290,15 @@ impl Assembly {
                     let section = model.section_of(e);
                     let geo = &self.geometry[e];
                     let res = match (kind, el.kind) {
-                        (Kind::Stiffness, ElementKind::Quad4) => shell::mitc4::stiffness_into(geo, section, k),
-                        (Kind::Mass, ElementKind::Quad4) => shell::mitc4::mass_into(geo, section, k),
-                        (Kind::Stiffness, ElementKind::Tri3) => shell::mitc3::stiffness_into(geo, section, k),
+                        (Kind::Stiffness, ElementKind::Quad4) => {
+                            shell::mitc4::stiffness_into(geo, section, k)
+                        }
+                        (Kind::Mass, ElementKind::Quad4) => {
+                            shell::mitc4::mass_into(geo, section, k)
+                        }
+                        (Kind::Stiffness, ElementKind::Tri3) => {
+                            shell::mitc3::stiffness_into(geo, section, k)
+                        }
                         (Kind::Mass, ElementKind::Tri3) => shell::mitc3::mass_into(geo, section, k),
                     };
                     res.map_err(|err| FemError::BadElement {

@@ -146,7 +146,10 @@ impl Reduction {
                 if c.fixed_mask(s) != 0 {
                     return Err(FemError::Constraint {
                         node: s,
-                        reason: format!("RBE2 {}: a slave node cannot also be fixed (fix its master)", tie.id),
+                        reason: format!(
+                            "RBE2 {}: a slave node cannot also be fixed (fix its master)",
+                            tie.id
+                        ),
                     });
                 }
                 master_of[s] = tie.master;
@@ -156,7 +159,10 @@ impl Reduction {
             if master_of[tie.master] != usize::MAX {
                 return Err(FemError::Constraint {
                     node: tie.master,
-                    reason: format!("RBE2 {}: the master is a slave of another tie (chained ties)", tie.id),
+                    reason: format!(
+                        "RBE2 {}: the master is a slave of another tie (chained ties)",
+                        tie.id
+                    ),
                 });
             }
         }
@@ -171,7 +177,10 @@ impl Reduction {
             for comp in 0..6u8 {
                 if mask & (1 << comp) == 0 {
                     full_to_reduced[6 * n + comp as usize] = dofs.len();
-                    dofs.push(Dof { node: n, component: comp });
+                    dofs.push(Dof {
+                        node: n,
+                        component: comp,
+                    });
                 }
             }
         }
@@ -275,7 +284,10 @@ impl Reduction {
     /// Reduced index of (node, component) when that DOF is retained.
     pub fn reduced_index(&self, node: usize, component: u8) -> Option<usize> {
         let i = 6 * node + component as usize;
-        self.full_to_reduced.get(i).copied().filter(|&r| r != usize::MAX)
+        self.full_to_reduced
+            .get(i)
+            .copied()
+            .filter(|&r| r != usize::MAX)
     }
 
     /// The transformation T (full × reduced).
@@ -288,7 +300,10 @@ impl Reduction {
     /// Column by column with sparse accumulators, in parallel over columns;
     /// the summation order of each entry is fixed, so the result is
     /// bit-identical for any thread count.
-    pub fn reduce_matrix(&self, a: &SparseColMat<usize, f64>) -> Result<SparseColMat<usize, f64>, FemError> {
+    pub fn reduce_matrix(
+        &self,
+        a: &SparseColMat<usize, f64>,
+    ) -> Result<SparseColMat<usize, f64>, FemError> {
         if a.nrows() != self.nfull || a.ncols() != self.nfull {
             return Err(FemError::Dimension {
                 what: "matrix to reduce",

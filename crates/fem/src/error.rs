@@ -7,7 +7,11 @@ use thiserror::Error;
 pub enum FemError {
     /// An element refers to a node index outside the mesh.
     #[error("element {element}: node index {node} is outside the mesh ({nodes} nodes)")]
-    NodeOutOfRange { element: u64, node: usize, nodes: usize },
+    NodeOutOfRange {
+        element: u64,
+        node: usize,
+        nodes: usize,
+    },
     /// An element's corner nodes repeat or its geometry is degenerate.
     #[error("element {element}: {reason}")]
     BadElement { element: u64, reason: String },

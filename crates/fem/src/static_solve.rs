@@ -17,10 +17,12 @@ pub fn solve_spd(k: &SparseColMat<usize, f64>, f: &[f64]) -> Result<Vec<f64>, Fe
             found: f.len(),
         });
     }
-    let llt = k.sp_cholesky(Side::Lower).map_err(|e| FemError::NotPositiveDefinite {
-        dofs: n,
-        reason: format!("{e:?}"),
-    })?;
+    let llt = k
+        .sp_cholesky(Side::Lower)
+        .map_err(|e| FemError::NotPositiveDefinite {
+            dofs: n,
+            reason: format!("{e:?}"),
+        })?;
     let rhs = Mat::from_fn(n, 1, |i, _| f[i]);
     let x = llt.solve(&rhs);
     let u: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();

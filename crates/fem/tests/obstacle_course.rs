@@ -34,9 +34,19 @@ fn steel() -> ShellSection {
 /// A warped, skewed quad (corner 3 lifted out of plane by 8 % of its size)
 /// with averaged-looking, non-parallel directors.
 fn warped_quad() -> ElementGeometry {
-    let x = [[0.0, 0.0, 0.0], [0.03, 0.002, 0.0], [0.034, 0.027, 0.0024], [-0.004, 0.025, 0.0]];
+    let x = [
+        [0.0, 0.0, 0.0],
+        [0.03, 0.002, 0.0],
+        [0.034, 0.027, 0.0024],
+        [-0.004, 0.025, 0.0],
+    ];
     let mut g = ElementGeometry::flat(&x, 4);
-    let tilt: [[f64; 3]; 4] = [[0.05, 0.0, 1.0], [0.0, -0.04, 1.0], [-0.03, 0.02, 1.0], [0.02, 0.03, 1.0]];
+    let tilt: [[f64; 3]; 4] = [
+        [0.05, 0.0, 1.0],
+        [0.0, -0.04, 1.0],
+        [-0.03, 0.02, 1.0],
+        [0.02, 0.03, 1.0],
+    ];
     for (d, t) in g.director.iter_mut().zip(tilt) {
         let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
         *d = [t[0] / l, t[1] / l, t[2] / l];
@@ -63,18 +73,38 @@ fn rigid_body_modes_are_exactly_six() {
     let ev = eigenvalues(&k, 24);
     let max = ev[23];
     let zero = ev.iter().filter(|l| l.abs() < 1e-12 * max).count();
-    eprintln!("MITC4 smallest eigenvalues / max: {:?}", ev[..8].iter().map(|l| l / max).collect::<Vec<_>>());
-    assert_eq!(zero, 6, "MITC4 eigenvalues / max: {:?}", ev.iter().map(|l| l / max).collect::<Vec<_>>());
+    eprintln!(
+        "MITC4 smallest eigenvalues / max: {:?}",
+        ev[..8].iter().map(|l| l / max).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        zero,
+        6,
+        "MITC4 eigenvalues / max: {:?}",
+        ev.iter().map(|l| l / max).collect::<Vec<_>>()
+    );
     assert!(ev[6] > 1e-9 * max, "seventh eigenvalue {:e}", ev[6] / max);
 
-    let x = [[0.0, 0.0, 0.0], [0.03, 0.004, 0.001], [0.008, 0.026, -0.002]];
+    let x = [
+        [0.0, 0.0, 0.0],
+        [0.03, 0.004, 0.001],
+        [0.008, 0.026, -0.002],
+    ];
     let mut k3 = vec![0.0; 324];
     mitc3::stiffness_into(&ElementGeometry::flat(&x, 3), &s, &mut k3).unwrap();
     let ev = eigenvalues(&k3, 18);
     let max = ev[17];
     let zero = ev.iter().filter(|l| l.abs() < 1e-12 * max).count();
-    eprintln!("MITC3 smallest eigenvalues / max: {:?}", ev[..8].iter().map(|l| l / max).collect::<Vec<_>>());
-    assert_eq!(zero, 6, "MITC3 eigenvalues / max: {:?}", ev.iter().map(|l| l / max).collect::<Vec<_>>());
+    eprintln!(
+        "MITC3 smallest eigenvalues / max: {:?}",
+        ev[..8].iter().map(|l| l / max).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        zero,
+        6,
+        "MITC3 eigenvalues / max: {:?}",
+        ev.iter().map(|l| l / max).collect::<Vec<_>>()
+    );
     assert!(ev[6] > 1e-9 * max);
 }
 
@@ -85,7 +115,12 @@ fn rigid_body_modes_are_exactly_six() {
 #[test]
 fn consistent_mass_sums_to_rho_t_area() {
     let s = steel();
-    let x = [[0.0, 0.0, 0.0], [0.03, 0.0, 0.0], [0.04, 0.02, 0.0], [0.01, 0.02, 0.0]];
+    let x = [
+        [0.0, 0.0, 0.0],
+        [0.03, 0.0, 0.0],
+        [0.04, 0.02, 0.0],
+        [0.01, 0.02, 0.0],
+    ];
     let area = 0.03 * 0.02;
     let mut m = vec![0.0; 576];
     mitc4::mass_into(&ElementGeometry::flat(&x, 4), &s, &mut m).unwrap();
@@ -97,7 +132,10 @@ fn consistent_mass_sums_to_rho_t_area() {
                 sum += m[(6 * a + c) * 24 + 6 * b + c];
             }
         }
-        assert!((sum / expected - 1.0).abs() < 1e-12, "direction {c}: {sum} vs {expected}");
+        assert!(
+            (sum / expected - 1.0).abs() < 1e-12,
+            "direction {c}: {sum} vs {expected}"
+        );
         let mut rot = 0.0;
         for a in 0..4 {
             for b in 0..4 {
@@ -125,7 +163,13 @@ fn consistent_mass_sums_to_rho_t_area() {
 /// usual acceptance for this mesh; the convergence table is in DESIGN.md.
 #[test]
 fn scordelis_lo_roof_mitc4() {
-    let w = scordelis_lo(16, ElementKind::Quad4, Directors::default(), DEFAULT_DRILLING).unwrap();
+    let w = scordelis_lo(
+        16,
+        ElementKind::Quad4,
+        Directors::default(),
+        DEFAULT_DRILLING,
+    )
+    .unwrap();
     let err = w / 0.3024 - 1.0;
     eprintln!("Scordelis-Lo MITC4 16x16: {w:.5} ({:+.3} %)", 100.0 * err);
     assert!(err.abs() < 0.02, "w = {w}, error {:.3} %", 100.0 * err);
@@ -136,7 +180,13 @@ fn scordelis_lo_roof_mitc4() {
 /// slowly than quads; the figure is the measured 24-cell error with margin.
 #[test]
 fn scordelis_lo_roof_mitc3() {
-    let w = scordelis_lo(24, ElementKind::Tri3, Directors::default(), DEFAULT_DRILLING).unwrap();
+    let w = scordelis_lo(
+        24,
+        ElementKind::Tri3,
+        Directors::default(),
+        DEFAULT_DRILLING,
+    )
+    .unwrap();
     let err = w / 0.3024 - 1.0;
     eprintln!("Scordelis-Lo MITC3 24x24x2: {w:.5} ({:+.3} %)", 100.0 * err);
     assert!(err.abs() < 0.03, "w = {w}, error {:.3} %", 100.0 * err);
@@ -148,7 +198,10 @@ fn scordelis_lo_roof_mitc3() {
 fn pinched_cylinder_mitc4() {
     let w = pinched_cylinder(32, Directors::default(), DEFAULT_DRILLING).unwrap();
     let err = w / 1.8248e-5 - 1.0;
-    eprintln!("pinched cylinder MITC4 32x32: {w:.5e} ({:+.3} %)", 100.0 * err);
+    eprintln!(
+        "pinched cylinder MITC4 32x32: {w:.5e} ({:+.3} %)",
+        100.0 * err
+    );
     assert!(err.abs() < 0.02, "w = {w:e}, error {:.3} %", 100.0 * err);
 }
 
@@ -165,7 +218,11 @@ fn assembly_is_bit_identical() {
         .build()
         .unwrap()
         .install(|| asm.stiffness(&model).unwrap());
-    assert!(k1.val().iter().zip(k2.val()).all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(k1
+        .val()
+        .iter()
+        .zip(k2.val())
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
     // clamping everything leaves no DOF
     let mut c = Constraints::new();
     for n in 0..model.mesh.nodes.len() {

@@ -19,7 +19,10 @@
 //! twist is raised by 0.13 %.
 
 use clonk_fem::static_solve::solve_spd;
-use clonk_fem::{Assembly, Constraints, Element, ElementKind, Material, Mesh, Rbe2, Reduction, ShellModel, ShellSection};
+use clonk_fem::{
+    Assembly, Constraints, Element, ElementKind, Material, Mesh, Rbe2, Reduction, ShellModel,
+    ShellSection,
+};
 use faer::linalg::solvers::Solve;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::sparse::SparseColMat;
@@ -45,7 +48,8 @@ fn tube(n: usize, m: usize) -> Mesh {
     for j in 0..=m {
         for i in 0..n {
             let a = std::f64::consts::TAU * i as f64 / n as f64;
-            mesh.nodes.push([R * a.cos(), R * a.sin(), L * j as f64 / m as f64]);
+            mesh.nodes
+                .push([R * a.cos(), R * a.sin(), L * j as f64 / m as f64]);
             mesh.node_ids.push(mesh.nodes.len() as u64);
         }
     }
@@ -120,7 +124,12 @@ fn clamped_tube_first_torsional_mode() {
     for &lam in eigenvalues.iter().filter(|&&l| l < lam_max) {
         // one shift-invert step from a generic start vector
         let sigma = lam * (1.0 - 1e-9);
-        let vals: Vec<f64> = kr.val().iter().zip(mr.val()).map(|(kv, mv)| kv - sigma * mv).collect();
+        let vals: Vec<f64> = kr
+            .val()
+            .iter()
+            .zip(mr.val())
+            .map(|(kv, mv)| kv - sigma * mv)
+            .collect();
         let shifted = SparseColMat::new(kr.symbolic().to_owned().unwrap(), vals);
         let lu = shifted.sp_lu().unwrap();
         let mut v: Vec<f64> = (0..nr).map(|i| 1.0 + (i as f64 * 0.7).sin()).collect();
@@ -144,7 +153,11 @@ fn clamped_tube_first_torsional_mode() {
             let kv = matvec(&kr, &v);
             let mv = matvec(&mr, &v);
             let res: Vec<f64> = kv.iter().zip(&mv).map(|(a, b)| a - lam * b).collect();
-            assert!(norm(&res) <= 1e-6 * norm(&kv), "residual {:e}", norm(&res) / norm(&kv));
+            assert!(
+                norm(&res) <= 1e-6 * norm(&kv),
+                "residual {:e}",
+                norm(&res) / norm(&kv)
+            );
             torsional = Some(lam);
             break;
         }
@@ -152,8 +165,15 @@ fn clamped_tube_first_torsional_mode() {
     let lam = torsional.expect("no torsional mode below 1.2 f_ref");
     let f = lam.sqrt() / std::f64::consts::TAU;
     let err = f / f_ref - 1.0;
-    eprintln!("torsional mode: {f:.2} Hz, reference {f_ref:.2} Hz, error {:.3} %", 100.0 * err);
-    assert!(err.abs() < 0.005, "f = {f} Hz vs {f_ref} Hz ({:.3} %)", 100.0 * err);
+    eprintln!(
+        "torsional mode: {f:.2} Hz, reference {f_ref:.2} Hz, error {:.3} %",
+        100.0 * err
+    );
+    assert!(
+        err.abs() < 0.005,
+        "f = {f} Hz vs {f_ref} Hz ({:.3} %)",
+        100.0 * err
+    );
 }
 
 /// RBE2: both end rings tied to master nodes at the ring centres (nodes on
@@ -195,14 +215,26 @@ fn rbe2_tied_tube_twist() {
     let j = std::f64::consts::TAU * R.powi(3) * T;
     let theta_ref = torque * L / (steel().shear_modulus() * j);
     let err = theta / theta_ref - 1.0;
-    eprintln!("RBE2 twist: {theta:.6e} rad, reference {theta_ref:.6e} rad, error {:.3} %", 100.0 * err);
-    assert!(err.abs() < 0.005, "θ = {theta:e} vs {theta_ref:e} ({:.3} %)", 100.0 * err);
+    eprintln!(
+        "RBE2 twist: {theta:.6e} rad, reference {theta_ref:.6e} rad, error {:.3} %",
+        100.0 * err
+    );
+    assert!(
+        err.abs() < 0.005,
+        "θ = {theta:e} vs {theta_ref:e} ({:.3} %)",
+        100.0 * err
+    );
     // every slave of the free ring follows the master rigidly,
     // u_s = u_m + θ_m × (x_s − x_m): exact to round-off (1e-12 θ R)
     let b = a + 1;
-    let (um, th) = ([u[6 * b], u[6 * b + 1], u[6 * b + 2]], [u[6 * b + 3], u[6 * b + 4], u[6 * b + 5]]);
+    let (um, th) = (
+        [u[6 * b], u[6 * b + 1], u[6 * b + 2]],
+        [u[6 * b + 3], u[6 * b + 4], u[6 * b + 5]],
+    );
     for s in m * n..(m + 1) * n {
-        let d: Vec<f64> = (0..3).map(|i| model.mesh.nodes[s][i] - model.mesh.nodes[b][i]).collect();
+        let d: Vec<f64> = (0..3)
+            .map(|i| model.mesh.nodes[s][i] - model.mesh.nodes[b][i])
+            .collect();
         let rigid = [
             um[0] + th[1] * d[2] - th[2] * d[1],
             um[1] + th[2] * d[0] - th[0] * d[2],

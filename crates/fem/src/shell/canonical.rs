@@ -4,12 +4,22 @@
 
 use crate::constraints::Constraints;
 use crate::static_solve::solve_spd;
-use crate::{Assembly, Directors, Element, ElementKind, FemError, Material, Mesh, Reduction, ShellModel, ShellSection};
+use crate::{
+    Assembly, Directors, Element, ElementKind, FemError, Material, Mesh, Reduction, ShellModel,
+    ShellSection,
+};
 
 /// A cylindrical patch about the y axis: angle φ from the +z axis
 /// (x = R sin φ, z = R cos φ), φ ∈ [0, phi], y ∈ [0, len]; `nphi × ny`
 /// quads, or twice as many triangles. Node (i, j) has index `j (nphi+1) + i`.
-pub fn cylinder_patch(r: f64, phi: f64, len: f64, nphi: usize, ny: usize, kind: ElementKind) -> Mesh {
+pub fn cylinder_patch(
+    r: f64,
+    phi: f64,
+    len: f64,
+    nphi: usize,
+    ny: usize,
+    kind: ElementKind,
+) -> Mesh {
     let mut mesh = Mesh::default();
     for j in 0..=ny {
         for i in 0..=nphi {
@@ -52,7 +62,12 @@ pub fn cylinder_patch(r: f64, phi: f64, len: f64, nphi: usize, ny: usize, kind: 
 /// ends; quarter model with `n × n` elements (`kind`, triangles split each
 /// cell in two). Returns the downward displacement of the free-edge
 /// midpoint (reference 0.3024).
-pub fn scordelis_lo(n: usize, kind: ElementKind, directors: Directors, drilling: f64) -> Result<f64, FemError> {
+pub fn scordelis_lo(
+    n: usize,
+    kind: ElementKind,
+    directors: Directors,
+    drilling: f64,
+) -> Result<f64, FemError> {
     let (r, len, t) = (25.0, 50.0, 0.25);
     let phi = 40f64.to_radians();
     let mesh = cylinder_patch(r, phi, 0.5 * len, n, n, kind);
@@ -107,7 +122,14 @@ pub fn scordelis_lo(n: usize, kind: ElementKind, directors: Directors, drilling:
 /// the load (reference 1.8248e-5).
 pub fn pinched_cylinder(n: usize, directors: Directors, drilling: f64) -> Result<f64, FemError> {
     let (r, len, t) = (300.0, 600.0, 3.0);
-    let mesh = cylinder_patch(r, std::f64::consts::FRAC_PI_2, 0.5 * len, n, n, ElementKind::Quad4);
+    let mesh = cylinder_patch(
+        r,
+        std::f64::consts::FRAC_PI_2,
+        0.5 * len,
+        n,
+        n,
+        ElementKind::Quad4,
+    );
     let section = ShellSection::new(
         Material {
             e: 3.0e6,
@@ -143,4 +165,3 @@ pub fn pinched_cylinder(n: usize, directors: Directors, drilling: f64) -> Result
     let u = red.expand(&ur)?;
     Ok(-u[6 * id(0, 0) + 2])
 }
-

@@ -18,8 +18,8 @@
 //! through the thickness.
 
 use super::{
-    add_drilling_point, add_mass_point, add_material_point, check_buffer, covariant_point, symmetrise,
-    ElementGeometry, ShellSection, Shape,
+    add_drilling_point, add_mass_point, add_material_point, check_buffer, covariant_point,
+    symmetrise, ElementGeometry, Shape, ShellSection,
 };
 use crate::error::FemError;
 
@@ -35,7 +35,11 @@ pub(crate) const TRI3: [(f64, f64, f64); 3] = [
 ];
 
 /// Writes the 18×18 stiffness matrix (row-major) into `k`, overwriting it.
-pub fn stiffness_into(geo: &ElementGeometry, section: &ShellSection, k: &mut [f64]) -> Result<(), FemError> {
+pub fn stiffness_into(
+    geo: &ElementGeometry,
+    section: &ShellSection,
+    k: &mut [f64],
+) -> Result<(), FemError> {
     check_buffer(k, NDOF)?;
     k.fill(0.0);
     let a = 0.5 * section.thickness;
@@ -69,7 +73,11 @@ pub fn stiffness_into(geo: &ElementGeometry, section: &ShellSection, k: &mut [f6
 }
 
 /// Writes the 18×18 consistent mass matrix into `m`, overwriting it.
-pub fn mass_into(geo: &ElementGeometry, section: &ShellSection, m: &mut [f64]) -> Result<(), FemError> {
+pub fn mass_into(
+    geo: &ElementGeometry,
+    section: &ShellSection,
+    m: &mut [f64],
+) -> Result<(), FemError> {
     check_buffer(m, NDOF)?;
     m.fill(0.0);
     for &(r, s, w) in &TRI3 {

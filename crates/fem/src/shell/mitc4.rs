@@ -10,8 +10,8 @@
 //! points through the thickness).
 
 use super::{
-    add_drilling_point, add_mass_point, add_material_point, check_buffer, covariant_point, symmetrise,
-    ElementGeometry, ShellSection, Shape,
+    add_drilling_point, add_mass_point, add_material_point, check_buffer, covariant_point,
+    symmetrise, ElementGeometry, Shape, ShellSection,
 };
 use crate::error::FemError;
 
@@ -22,7 +22,11 @@ const GAUSS: [f64; 2] = [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8];
 
 /// Writes the 24×24 stiffness matrix (row-major, DOF order node-major
 /// `ux uy uz rx ry rz`) into `k`, overwriting it.
-pub fn stiffness_into(geo: &ElementGeometry, section: &ShellSection, k: &mut [f64]) -> Result<(), FemError> {
+pub fn stiffness_into(
+    geo: &ElementGeometry,
+    section: &ShellSection,
+    k: &mut [f64],
+) -> Result<(), FemError> {
     check_buffer(k, NDOF)?;
     k.fill(0.0);
     let a = 0.5 * section.thickness;
@@ -54,7 +58,11 @@ pub fn stiffness_into(geo: &ElementGeometry, section: &ShellSection, k: &mut [f6
 }
 
 /// Writes the 24×24 consistent mass matrix into `m`, overwriting it.
-pub fn mass_into(geo: &ElementGeometry, section: &ShellSection, m: &mut [f64]) -> Result<(), FemError> {
+pub fn mass_into(
+    geo: &ElementGeometry,
+    section: &ShellSection,
+    m: &mut [f64],
+) -> Result<(), FemError> {
     check_buffer(m, NDOF)?;
     m.fill(0.0);
     for &r in &GAUSS {

@@ -76,16 +76,25 @@ impl ShellSection {
             return Err(bad(format!("Young's modulus {} Pa is not positive", m.e)));
         }
         if !(m.nu > -1.0 && m.nu < 0.5) {
-            return Err(bad(format!("Poisson's ratio {} is outside (-1, 0.5)", m.nu)));
+            return Err(bad(format!(
+                "Poisson's ratio {} is outside (-1, 0.5)",
+                m.nu
+            )));
         }
         if !(m.rho.is_finite() && m.rho >= 0.0) {
             return Err(bad(format!("density {} kg/m^3 is negative", m.rho)));
         }
         if !(self.thickness.is_finite() && self.thickness > 0.0) {
-            return Err(bad(format!("thickness {} m is not positive", self.thickness)));
+            return Err(bad(format!(
+                "thickness {} m is not positive",
+                self.thickness
+            )));
         }
         if !(self.drilling.is_finite() && self.drilling > 0.0) {
-            return Err(bad(format!("drilling factor {} is not positive", self.drilling)));
+            return Err(bad(format!(
+                "drilling factor {} is not positive",
+                self.drilling
+            )));
         }
         Ok(())
     }
@@ -381,11 +390,27 @@ pub(crate) fn add_mass_point(
 /// Adds the consistent nodal loads `∫ h_k q dA` of a uniform surface
 /// traction `q` (N/m²) to the translational entries of `f` (length 6·n,
 /// n = 4 for [`ElementKind::Quad4`], 3 for [`ElementKind::Tri3`]).
-pub fn surface_load_into(kind: ElementKind, geo: &ElementGeometry, q: [f64; 3], f: &mut [f64]) -> Result<(), FemError> {
-    let quad = [(-GAUSS_1, -GAUSS_1), (GAUSS_1, -GAUSS_1), (GAUSS_1, GAUSS_1), (-GAUSS_1, GAUSS_1)];
+pub fn surface_load_into(
+    kind: ElementKind,
+    geo: &ElementGeometry,
+    q: [f64; 3],
+    f: &mut [f64],
+) -> Result<(), FemError> {
+    let quad = [
+        (-GAUSS_1, -GAUSS_1),
+        (GAUSS_1, -GAUSS_1),
+        (GAUSS_1, GAUSS_1),
+        (-GAUSS_1, GAUSS_1),
+    ];
     let points: Vec<(Shape, f64)> = match kind {
-        ElementKind::Quad4 => quad.iter().map(|&(r, s)| (Shape::quad(r, s), 1.0)).collect(),
-        ElementKind::Tri3 => mitc3::TRI3.iter().map(|&(r, s, w)| (Shape::tri(r, s), w)).collect(),
+        ElementKind::Quad4 => quad
+            .iter()
+            .map(|&(r, s)| (Shape::quad(r, s), 1.0))
+            .collect(),
+        ElementKind::Tri3 => mitc3::TRI3
+            .iter()
+            .map(|&(r, s, w)| (Shape::tri(r, s), w))
+            .collect(),
     };
     let n = points[0].0.n;
     if f.len() != 6 * n {
