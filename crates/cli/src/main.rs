@@ -7,6 +7,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod check;
+mod gear;
+mod io;
+mod mesh;
+mod modes;
+mod units;
 
 #[derive(Parser)]
 #[command(name = "clonk", version, about = "Flexible multibody dynamics for driveline clunk and clonk", long_about = None)]
@@ -22,6 +27,64 @@ enum Command {
         /// The model file (TOML).
         model: PathBuf,
     },
+    /// Generate meshes.
+    Mesh {
+        #[command(subcommand)]
+        what: MeshCommand,
+    },
+    /// Natural modes of a flexible component (shell FE, shift-invert
+    /// Lanczos), classified as torsional, axial, bending or shell (n, m).
+    Modes {
+        /// The component file (TOML, `[component]`).
+        component: PathBuf,
+        /// All modes below this frequency (`12kHz`, `12000`); default: the
+        /// component file's `modes.fmax`.
+        #[arg(long)]
+        fmax: Option<String>,
+        /// The lowest N modes instead.
+        #[arg(long)]
+        count: Option<usize>,
+        /// Output directory for modes.csv and modes.h5.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// ISO 6336-1 mesh stiffness of one gear pair, and its stiffness curve.
+    Gear {
+        /// A gear-pair file (TOML, `[gear_pair]`).
+        file: PathBuf,
+        /// Print the figures as JSON (ISO units: mm, N/(mm um)).
+        #[arg(long)]
+        json: bool,
+        /// Write the stiffness over one mesh period as CSV.
+        #[arg(long)]
+        curve: Option<PathBuf>,
+        /// Samples of the curve.
+        #[arg(long, default_value_t = 360)]
+        samples: usize,
+    },
+}
+
+#[derive(Subcommand)]
+enum MeshCommand {
+    /// A structured quad mesh of a thin tube along x, as Gmsh 4.1 with
+    /// physical groups `wall`, `end_a` (x = 0) and `end_b` (x = L).
+    Tube {
+        /// Mean radius (`38.62mm`, or metres).
+        #[arg(long, allow_hyphen_values = true)]
+        radius: String,
+        /// Length (`589mm`, or metres).
+        #[arg(long, allow_hyphen_values = true)]
+        length: String,
+        /// Elements around the circumference.
+        #[arg(long)]
+        around: usize,
+        /// Elements along the axis.
+        #[arg(long)]
+        along: usize,
+        /// Output file (.msh).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// How a command ended: success, a failed run, or bad input.
@@ -35,6 +98,44 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Check { model } => check::run(&model),
+        Command::Mesh {
+            what:
+                MeshCommand::Tube {
+                    radius,
+                    length,
+                    around,
+                    along,
+                    out,
+                },
+        } => mesh::tube(&mesh::TubeArgs {
+            radius: &radius,
+            length: &length,
+            around,
+            along,
+            out: &out,
+        }),
+        Command::Modes {
+            component,
+            fmax,
+            count,
+            out,
+        } => modes::run(&modes::ModesArgs {
+            component: &component,
+            fmax: fmax.as_deref(),
+            count,
+            out: &out,
+        }),
+        Command::Gear {
+            file,
+            json,
+            curve,
+            samples,
+        } => gear::run(&gear::GearArgs {
+            file: &file,
+            json,
+            curve: curve.as_deref(),
+            samples,
+        }),
     };
     match outcome {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

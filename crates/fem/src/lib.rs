@@ -134,3 +134,4 @@ pub struct Mesh {
 pub mod classify;
 pub mod eigen;
 pub mod mesh;
+pub mod modal;

@@ -14,6 +14,7 @@
 //! assert!((si - 1.65e-3).abs() < 1e-18);
 //! ```
 
+pub mod component;
 pub mod diag;
 pub mod gruebler;
 pub mod model;

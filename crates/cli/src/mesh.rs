@@ -1,0 +1,58 @@
+//! `clonk mesh tube`: a structured quadrilateral mesh of a thin tube,
+//! written as Gmsh 4.1 with physical groups `wall`, `end_a`, `end_b`.
+
+use std::path::Path;
+
+use clonk_fem::mesh::tube::{write_tube, TubeSpec};
+use clonk_model::units::Dim;
+
+use crate::units::quantity;
+use crate::Outcome;
+
+pub struct TubeArgs<'a> {
+    pub radius: &'a str,
+    pub length: &'a str,
+    pub around: usize,
+    pub along: usize,
+    pub out: &'a Path,
+}
+
+pub fn tube(a: &TubeArgs<'_>) -> anyhow::Result<Outcome> {
+    let parsed = quantity(a.radius, Dim::LENGTH, "--radius")
+        .and_then(|r| Ok((r, quantity(a.length, Dim::LENGTH, "--length")?)));
+    let (r, l) = match parsed {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(Outcome::BadInput);
+        }
+    };
+    if let Some(dir) = a.out.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir)?;
+        }
+    }
+    match write_tube(&TubeSpec::new(r, l, a.around, a.along), a.out) {
+        Ok(mesh) => {
+            let h_around = std::f64::consts::TAU * r / a.around as f64;
+            let h_along = l / a.along as f64;
+            println!(
+                "wrote {}: {} nodes, {} quads (R = {:.3} mm, L = {:.1} mm; element {:.2} × {:.2} mm, aspect {:.2})",
+                a.out.display(),
+                mesh.nodes.len(),
+                mesh.elements.len(),
+                r * 1e3,
+                l * 1e3,
+                h_around * 1e3,
+                h_along * 1e3,
+                h_along.max(h_around) / h_along.min(h_around)
+            );
+            println!("physical groups: wall, end_a (x = 0), end_b (x = L)");
+            Ok(Outcome::Ok)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            Ok(Outcome::BadInput)
+        }
+    }
+}
