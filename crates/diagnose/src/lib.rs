@@ -22,5 +22,6 @@
 
 pub mod error;
 pub mod lsq;
+pub mod target;
 
 pub use error::{DiagnoseError, Result};
