@@ -22,6 +22,7 @@
 
 pub mod error;
 pub mod lsq;
+pub mod sweep;
 pub mod target;
 
 pub use error::{DiagnoseError, Result};
