@@ -21,6 +21,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod error;
+pub mod impact;
 pub mod lsq;
 pub mod sweep;
 pub mod target;
