@@ -61,7 +61,10 @@ fn expected_impacts() -> Vec<(f64, Side)> {
     v
 }
 
-fn signals() -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<(f64, Side)>) {
+/// Time, displacement, acceleration and the expected impacts.
+type Signals = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<(f64, Side)>);
+
+fn signals() -> Signals {
     let n = (4.0 * FS) as usize;
     let time: Vec<f64> = (0..n).map(|i| i as f64 / FS).collect();
     let x: Vec<f64> = time.iter().map(|&t| x_of(t)).collect();
