@@ -143,6 +143,31 @@ pub struct ImpactAnalysis {
     pub severity_rss: f64,
 }
 
+impl ImpactAnalysis {
+    /// Sweep metrics `(name, unit, value)`: counts of single- and
+    /// double-sided impacts, the largest peak-to-peak acceleration, the RSS
+    /// severity and the time of the first impact (NaN where undefined).
+    /// Units assume an angular acceleration channel.
+    pub fn metrics(&self) -> Vec<(&'static str, &'static str, f64)> {
+        let pp_max = self
+            .impacts
+            .iter()
+            .map(|i| i.peak_to_peak)
+            .fold(f64::NAN, f64::max);
+        vec![
+            ("impacts_single", "1", self.singles as f64),
+            ("impacts_double", "1", self.doubles as f64),
+            ("pp_accel_max", "rad/s^2", pp_max),
+            ("effective_pp_accel", "rad/s^2", self.severity_rss),
+            (
+                "first_impact_time",
+                "s",
+                self.impacts.first().map_or(f64::NAN, |i| i.time),
+            ),
+        ]
+    }
+}
+
 /// Table 4 notation for `doubles` double- and `singles` single-sided
 /// impacts.
 pub fn solution_type(doubles: usize, singles: usize) -> String {
