@@ -171,6 +171,57 @@ impl Parameter {
             ..Self::free(name, initial)
         }
     }
+    /// Parse a command-line parameter: `NAME=VALUE` (free), or with a bound
+    /// after a colon: `NAME=VALUE:positive`, `NAME=VALUE:LO..HI`,
+    /// `NAME=VALUE:>LO`, `NAME=VALUE:<HI`. The initial value is checked
+    /// against the bound.
+    pub fn parse(spec: &str) -> Result<Self> {
+        let err = |reason: String| DiagnoseError::Spec {
+            item: spec.to_string(),
+            reason,
+        };
+        let (name, rhs) = spec
+            .split_once('=')
+            .ok_or_else(|| err("expected NAME=VALUE[:positive|:LO..HI|:>LO|:<HI]".into()))?;
+        let name = name.trim();
+        if name.is_empty() {
+            return Err(err("empty parameter name".into()));
+        }
+        let (value, bound) = match rhs.split_once(':') {
+            Some((v, b)) => (v, Some(b.trim())),
+            None => (rhs, None),
+        };
+        let num = |what: &str, s: &str| -> Result<f64> {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| err(format!("{what} {:?} is not a finite number", s.trim())))
+        };
+        let initial = num("value", value)?;
+        let bound = match bound {
+            None | Some("free") => Bound::Free,
+            Some("positive") => Bound::Positive,
+            Some(b) if b.starts_with('>') => Bound::Lower(num("lower bound", &b[1..])?),
+            Some(b) if b.starts_with('<') => Bound::Upper(num("upper bound", &b[1..])?),
+            Some(b) => match b.split_once("..") {
+                Some((lo, hi)) => Bound::Interval(num("lower bound", lo)?, num("upper bound", hi)?),
+                None => {
+                    return Err(err(format!(
+                        "bound {b:?}: use positive, free, LO..HI, >LO or <HI"
+                    )))
+                }
+            },
+        };
+        bound.check(name, initial)?;
+        Ok(Self {
+            name: name.to_string(),
+            initial,
+            bound,
+            typical: None,
+        })
+    }
+
     /// Set the typical magnitude (finite-difference scale).
     #[must_use]
     pub fn with_typical(mut self, typical: f64) -> Self {

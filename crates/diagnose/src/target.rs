@@ -146,7 +146,7 @@ impl ModalTarget {
             shape_sigma: 0.05,
             pairing: Pairing::Mac,
         };
-        t.check()?;
+        t.validate()?;
         Ok(t)
     }
 
@@ -157,7 +157,8 @@ impl ModalTarget {
         }
     }
 
-    fn check(&self) -> Result<()> {
+    /// Check a target built by hand or deserialised (`new` calls this).
+    pub fn validate(&self) -> Result<()> {
         if self.modes.is_empty() {
             return Err(self.err("no measured modes".into()));
         }
@@ -318,7 +319,6 @@ pub struct TimeHistoryTarget {
     pub sigma: f64,
     /// Compare only `t0 ≤ t ≤ t1`.
     pub window: Option<(f64, f64)>,
-    selected: Vec<usize>,
 }
 
 impl TimeHistoryTarget {
@@ -358,35 +358,37 @@ impl TimeHistoryTarget {
         if !(sigma > 0.0 && sigma.is_finite()) {
             return Err(err(format!("sigma = {sigma} must be > 0")));
         }
-        let selected = (0..time.len()).collect();
-        let t = Self {
+        if time.is_empty() {
+            return Err(err("no samples".into()));
+        }
+        Ok(Self {
             name: name.to_string(),
             channel: channel.to_string(),
             time,
             values,
             sigma,
             window: None,
-            selected,
-        };
-        if t.selected.is_empty() {
-            return Err(err("no samples".into()));
-        }
-        Ok(t)
+        })
     }
 
     /// Restrict the comparison to `t0 ≤ t ≤ t1`.
     pub fn with_window(mut self, t0: f64, t1: f64) -> Result<Self> {
-        self.selected = (0..self.time.len())
-            .filter(|&i| self.time[i] >= t0 && self.time[i] <= t1)
-            .collect();
         self.window = Some((t0, t1));
-        if self.selected.is_empty() {
+        if self.selected().next().is_none() {
             return Err(DiagnoseError::Target {
                 target: self.name.clone(),
                 reason: format!("no samples in the window [{t0}, {t1}] s"),
             });
         }
         Ok(self)
+    }
+}
+
+impl TimeHistoryTarget {
+    /// Indices of the samples inside the window.
+    fn selected(&self) -> impl Iterator<Item = usize> + '_ {
+        let (t0, t1) = self.window.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+        (0..self.time.len()).filter(move |&i| self.time[i] >= t0 && self.time[i] <= t1)
     }
 }
 
@@ -410,12 +412,11 @@ impl Target for TimeHistoryTarget {
         &self.name
     }
     fn len(&self) -> usize {
-        self.selected.len()
+        self.selected().count()
     }
     fn labels(&self) -> Vec<String> {
-        self.selected
-            .iter()
-            .map(|&i| format!("{} @ {} s", self.name, self.time[i]))
+        self.selected()
+            .map(|i| format!("{} @ {} s", self.name, self.time[i]))
             .collect()
     }
     fn residuals_into(&self, response: &Response, out: &mut Vec<f64>) -> Result<()> {
@@ -439,7 +440,7 @@ impl Target for TimeHistoryTarget {
                 c.values.len()
             )));
         }
-        for &i in &self.selected {
+        for i in self.selected() {
             let t = self.time[i];
             let y = interp(&c.time, &c.values, t).ok_or_else(|| {
                 err(format!(

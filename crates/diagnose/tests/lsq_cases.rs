@@ -122,3 +122,31 @@ fn model_failures_reject_steps_and_fail_at_start() {
     let e = solve(&bad, &LmOptions::default()).unwrap_err().to_string();
     assert!(e.contains("k = 5e0") && e.contains("out of range"), "{e}");
 }
+
+/// Command-line parameter syntax: bounds parsed, the initial value checked
+/// against them, faults named.
+#[test]
+fn parameter_syntax() {
+    let p = Parameter::parse("k34=1.5e8:positive").unwrap();
+    assert_eq!(
+        (p.name.as_str(), p.initial, p.bound),
+        ("k34", 1.5e8, Bound::Positive)
+    );
+    assert_eq!(
+        Parameter::parse("zeta=0.03:0..1").unwrap().bound,
+        Bound::Interval(0.0, 1.0)
+    );
+    assert_eq!(Parameter::parse("x=-2").unwrap().bound, Bound::Free);
+    assert_eq!(
+        Parameter::parse("mu=0.1:>0.01").unwrap().bound,
+        Bound::Lower(0.01)
+    );
+    let e = Parameter::parse("zeta=1.5:0..1").unwrap_err().to_string();
+    assert!(
+        e.contains("zeta") && e.contains("strictly inside (0, 1)"),
+        "{e}"
+    );
+    let e = Parameter::parse("k=abc").unwrap_err().to_string();
+    assert!(e.contains("value \"abc\" is not a finite number"), "{e}");
+    assert!(Parameter::parse("k=1:sideways").is_err());
+}
