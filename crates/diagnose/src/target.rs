@@ -47,14 +47,38 @@ pub struct Channel {
     pub values: Vec<f64>,
 }
 
+/// Modes of another configuration or load case (e.g. seed 000 Case 2),
+/// selected by [`ModalTarget::mode_set`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModeSet {
+    pub name: String,
+    pub modes: Vec<Mode>,
+}
+
 /// What the model side returns for one parameter vector.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Response {
+    /// Modes of the (first) configuration.
     pub modes: Vec<Mode>,
     pub channels: Vec<Channel>,
+    /// Modes of further configurations, by name.
+    #[serde(default)]
+    pub mode_sets: Vec<ModeSet>,
 }
 
 impl Response {
+    /// The modes a target refers to: `None` for [`Response::modes`], else
+    /// the mode set of that name.
+    pub fn modes_of(&self, set: Option<&str>) -> Option<&[Mode]> {
+        match set {
+            None => Some(&self.modes),
+            Some(name) => self
+                .mode_sets
+                .iter()
+                .find(|s| s.name == name)
+                .map(|s| s.modes.as_slice()),
+        }
+    }
     /// The channel called `name`.
     pub fn channel(&self, name: &str) -> Option<&Channel> {
         self.channels.iter().find(|c| c.name == name)
@@ -114,6 +138,10 @@ pub struct ModalTarget {
     /// Standard deviation of a normalised shape magnitude (default 0.05).
     pub shape_sigma: f64,
     pub pairing: Pairing,
+    /// Compare with the mode set of this name instead of
+    /// [`Response::modes`].
+    #[serde(default)]
+    pub mode_set: Option<String>,
 }
 
 /// Modal assurance criterion of the magnitudes of two shapes.
@@ -145,6 +173,7 @@ impl ModalTarget {
             damping_rel_sigma: 0.1,
             shape_sigma: 0.05,
             pairing: Pairing::Mac,
+            mode_set: None,
         };
         t.validate()?;
         Ok(t)
@@ -289,9 +318,15 @@ impl Target for ModalTarget {
         v
     }
     fn residuals_into(&self, response: &Response, out: &mut Vec<f64>) -> Result<()> {
-        let pairs = self.pair(&response.modes)?;
+        let sim = response.modes_of(self.mode_set.as_deref()).ok_or_else(|| {
+            self.err(format!(
+                "the model gave no mode set {:?}",
+                self.mode_set.as_deref().unwrap_or_default()
+            ))
+        })?;
+        let pairs = self.pair(sim)?;
         for (j, m) in self.modes.iter().enumerate() {
-            let s = &response.modes[pairs[j].0];
+            let s = &sim[pairs[j].0];
             out.push((s.frequency - m.frequency) / (self.frequency_rel_sigma * m.frequency));
             if let Some(z) = m.damping_ratio {
                 out.push((s.damping_ratio - z) / (self.damping_rel_sigma * z));

@@ -22,6 +22,7 @@ fn simulate_decay(p: &[f64]) -> Result<Response, String> {
     let time: Vec<f64> = (0..2001).map(|i| 0.0003 + 1e-3 * f64::from(i)).collect();
     let values = time.iter().map(|&t| decay(p[0], p[1], t)).collect();
     Ok(Response {
+        mode_sets: vec![],
         modes: vec![],
         channels: vec![Channel {
             name: "x".into(),
@@ -139,6 +140,7 @@ fn modal_target_recovers_stiffness_and_damping() {
     ];
     let sim = |p: &[f64]| {
         Ok(Response {
+            mode_sets: vec![],
             modes: chain_modes(p[0], p[1], 1.0, 2.0, p[2]),
             channels: vec![],
         })
@@ -166,6 +168,7 @@ fn modal_target_reports_overall_scale_as_free() {
     ];
     let sim = |p: &[f64]| {
         Ok(Response {
+            mode_sets: vec![],
             modes: chain_modes(p[0], p[1], p[2], p[3], 2e-3),
             channels: vec![],
         })
@@ -197,6 +200,7 @@ fn mac_pairing_is_order_independent() {
     let mut r = Vec::new();
     t.residuals_into(
         &Response {
+            mode_sets: vec![],
             modes,
             channels: vec![],
         },
@@ -216,6 +220,7 @@ fn uncovered_window_is_an_error() {
     let t =
         TimeHistoryTarget::new("torque", "T_ds", vec![0.0, 1.0, 2.0], vec![0.0; 3], 1.0).unwrap();
     let resp = Response {
+        mode_sets: vec![],
         modes: vec![],
         channels: vec![Channel {
             name: "T_ds".into(),
