@@ -144,6 +144,15 @@ struct Digits {
 }
 
 fn fit(d: &Dataset, start: &[f64], analytic: bool) -> clonk_diagnose::lsq::FitReport {
+    fit_with(d, start, analytic, LmOptions::precise())
+}
+
+fn fit_with(
+    d: &Dataset,
+    start: &[f64],
+    analytic: bool,
+    options: LmOptions,
+) -> clonk_diagnose::lsq::FitReport {
     let params: Vec<Parameter> = start
         .iter()
         .enumerate()
@@ -172,7 +181,7 @@ fn fit(d: &Dataset, start: &[f64], analytic: bool) -> clonk_diagnose::lsq::FitRe
             }))
         });
     }
-    solve(&problem, &LmOptions::precise()).expect("fit runs")
+    solve(&problem, &options).expect("fit runs")
 }
 
 fn run(d: &Dataset, start: &[f64], analytic: bool) -> Digits {
@@ -268,4 +277,36 @@ fn mgh09_both_starts() {
 fn thurber_both_starts() {
     check(&THURBER, THURBER.start1, false, 9.0, 8.0);
     check(&THURBER, THURBER.start2, false, 9.0, 8.0);
+}
+
+/// Forward differences during the iterations (p instead of 2p model runs
+/// per Jacobian; the final uncertainty analysis stays central). The √ε
+/// step's O(h) error moves the Gauss–Newton fixed point: measured 7.1
+/// digits in the values and 6.4 in the standard deviations on Thurber
+/// start 2 (central: 9.5 and 8.7), with 377 evaluations instead of 691 —
+/// enough for a model whose own noise is far above 1e-7.
+#[test]
+fn thurber_forward_differences() {
+    let opts = LmOptions {
+        difference: clonk_diagnose::lsq::Difference::Forward,
+        ..LmOptions::precise()
+    };
+    let rep = fit_with(&THURBER, THURBER.start2, false, opts);
+    let v = rep
+        .values
+        .iter()
+        .zip(THURBER.certified)
+        .map(|(&x, &c)| lre(x, c))
+        .fold(11.0, f64::min);
+    let s = rep
+        .std_errors
+        .iter()
+        .zip(THURBER.certified_sd)
+        .map(|(&x, &c)| lre(x, c))
+        .fold(11.0, f64::min);
+    println!(
+        "Thurber forward: LRE values {v:.1}, sd {s:.1}, {} evaluations",
+        rep.evaluations
+    );
+    assert!(v >= 6.5 && s >= 6.0, "{rep}");
 }
