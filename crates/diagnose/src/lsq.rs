@@ -460,6 +460,18 @@ impl fmt::Display for FitReport {
             self.evaluations,
             self.termination
         )?;
+        for a in 0..self.names.len() {
+            for b in a + 1..self.names.len() {
+                let r = self.correlation[a][b];
+                if r.abs() > 0.95 {
+                    writeln!(
+                        f,
+                        "strongly correlated: {} and {} (ρ = {r:+.4})",
+                        self.names[a], self.names[b]
+                    )?;
+                }
+            }
+        }
         for d in &self.free_directions {
             writeln!(f, "{d}")?;
         }

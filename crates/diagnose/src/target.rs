@@ -592,6 +592,19 @@ impl Objective {
     }
 }
 
+/// Each target's fit for one parameter vector: for held-out data (a second
+/// objective built from the part of the recording not fitted), before and
+/// after a fit.
+pub fn evaluate<S>(objective: &Objective, simulate: S, params: &[f64]) -> Result<Vec<TargetFit>>
+where
+    S: Fn(&[f64]) -> std::result::Result<Response, String>,
+{
+    let r = simulate(params).map_err(|reason| DiagnoseError::Residual {
+        reason: format!("model run for evaluation: {reason}"),
+    })?;
+    objective.breakdown(&r)
+}
+
 /// Fit `params` so that `simulate` reproduces the objective's targets;
 /// reports each target's fit before and after (two extra model runs).
 pub fn fit<S>(
