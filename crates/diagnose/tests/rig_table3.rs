@@ -130,10 +130,7 @@ fn table3_alone_leaves_the_scale_free() {
     );
 }
 
-/// Table 3 plus the Case 2 mode 1 (2.97 Hz with J1 − ΔJ1): every parameter
-/// is identifiable and Table 3 is still reproduced.
-#[test]
-fn case_shift_fixes_the_scale() {
+fn fit_with_case2() -> clonk_diagnose::target::FitOutcome {
     let case2 = ModalTarget::new(
         "case2 mode 1",
         vec![MeasuredMode {
@@ -174,7 +171,14 @@ fn case_shift_fixes_the_scale() {
             c * stage1[i]
         };
     }
-    let out = fit(&obj, params, sim, &LmOptions::default()).unwrap();
+    fit(&obj, params, sim, &LmOptions::default()).unwrap()
+}
+
+/// Table 3 plus the Case 2 mode 1 (2.97 Hz with J1 − ΔJ1): every parameter
+/// is identifiable and Table 3 is still reproduced.
+#[test]
+fn case_shift_fixes_the_scale() {
+    let out = fit_with_case2();
     println!("{}", out.report);
     let r = &out.report;
     assert!(r.identifiable(), "{r}");
@@ -214,4 +218,92 @@ fn check_table3(m: &[Mode]) {
             );
         }
     }
+}
+
+/// Damping of eq. 2b (d1 at the torsion bar, c12, c23, c34 r3², c4) from
+/// the Table 3 damping ratios (3.72, 2.47, 2.48, 3.02 %), with J and K from
+/// the Case 1 + 2 fit. Modal damping of the undamped modes,
+/// ζᵢ = φᵢᵀCφᵢ / (2ωᵢ φᵢᵀJφᵢ) (light damping, first order; e.g. Géradin &
+/// Rixen, "Mechanical Vibrations", §2.5). Five constants for four ratios:
+/// the ratios are reproduced within the 10 % of issue 7 and the report must
+/// name the one free combination.
+#[test]
+fn damping_ratios_leave_one_combination_free() {
+    let v = fit_with_case2().report.values;
+    let m = modes(&v, v[0]).unwrap();
+    let j = [v[0], v[1], v[2], v[3]];
+    let n = v[7];
+    let zeta_of = |c: &[f64]| -> Vec<f64> {
+        let (d1, c12, c23, cm, c4) = (c[0], c[1], c[2], c[3], c[4]);
+        let cmat = [
+            [c12 + d1, -c12, 0.0, 0.0],
+            [-c12, c12 + c23, -c23, 0.0],
+            [0.0, -c23, c23 + cm, -cm * n],
+            [0.0, 0.0, -cm * n, cm * n * n + c4],
+        ];
+        m.iter()
+            .map(|x| {
+                let phi = &x.shape;
+                let mut ctc = 0.0;
+                for a in 0..4 {
+                    for b in 0..4 {
+                        ctc += phi[a] * cmat[a][b] * phi[b];
+                    }
+                }
+                let jj: f64 = (0..4).map(|a| j[a] * phi[a] * phi[a]).sum();
+                ctc / (2.0 * 2.0 * std::f64::consts::PI * x.frequency * jj)
+            })
+            .collect()
+    };
+    let measured = [0.0372, 0.0247, 0.0248, 0.0302];
+    let target = ModalTarget {
+        damping_rel_sigma: 0.05,
+        ..ModalTarget::new(
+            "table3 damping",
+            (0..4)
+                .map(|i| MeasuredMode {
+                    frequency: m[i].frequency,
+                    damping_ratio: Some(measured[i]),
+                    shape: None,
+                })
+                .collect(),
+        )
+        .unwrap()
+    };
+    let target = ModalTarget {
+        pairing: clonk_diagnose::target::Pairing::Order,
+        ..target
+    };
+    let obj = Objective::new().with(target);
+    let sim = |c: &[f64]| {
+        let z = zeta_of(c);
+        Ok(Response {
+            modes: m
+                .iter()
+                .zip(z)
+                .map(|(x, z)| Mode {
+                    damping_ratio: z,
+                    ..x.clone()
+                })
+                .collect(),
+            channels: vec![],
+            mode_sets: vec![],
+        })
+    };
+    let params = ["d1", "c12", "c23", "cm", "c4"]
+        .iter()
+        .map(|&name| Parameter::positive(name, 5.0))
+        .collect();
+    let out = fit(&obj, params, sim, &LmOptions::default()).unwrap();
+    println!("{}", out.report);
+    let z = zeta_of(&out.report.values);
+    for i in 0..4 {
+        assert!(
+            (z[i] - measured[i]).abs() / measured[i] < 0.1,
+            "mode {}: ζ = {}",
+            i + 1,
+            z[i]
+        );
+    }
+    assert_eq!(out.report.free_directions.len(), 1, "{}", out.report);
 }
