@@ -568,7 +568,7 @@ impl Evaluator<'_, '_> {
             }
         }
         if let Some(i) = r.iter().position(|x| !x.is_finite()) {
-            return Err(format!("residual {i} is {} ", r[i]));
+            return Err(format!("residual {i} is {}", r[i]));
         }
         Ok(r)
     }

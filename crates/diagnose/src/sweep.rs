@@ -518,6 +518,63 @@ impl SweepTable {
         Self::from_h5(&f, path)
     }
 
+    /// The values of one metric, row by row.
+    pub fn metric(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.spec.metric_names.iter().position(|n| n == name)?;
+        Some(self.metrics.iter().map(|r| r[k]).collect())
+    }
+
+    /// A two-axis grid as a map: one line per value of the first axis, one
+    /// column per value of the second, each cell `cell(metrics row)` (e.g.
+    /// the solution type of seed 000 Table 4 from the impact counts).
+    /// Cells of cases not in the table read `?`, failed cases `failed`.
+    pub fn pivot<F>(&self, cell: F) -> Result<String>
+    where
+        F: Fn(&[f64]) -> String,
+    {
+        let axes = &self.spec.grid.axes;
+        if axes.len() != 2 {
+            return Err(spec_err(
+                "pivot",
+                format!("needs a grid of 2 axes, this one has {}", axes.len()),
+            ));
+        }
+        let (a, b) = (&axes[0], &axes[1]);
+        let nb = b.values.len();
+        let mut cells = vec![vec!["?".to_string(); nb]; a.values.len()];
+        for (r, &c) in self.cases.iter().enumerate() {
+            cells[c / nb][c % nb] = if self.status[r] == "ok" {
+                cell(&self.metrics[r])
+            } else {
+                "failed".into()
+            };
+        }
+        let mut rows = vec![std::iter::once(format!("{} \\ {}", a.name, b.name))
+            .chain(b.values.iter().map(|v| format!("{v}")))
+            .collect::<Vec<_>>()];
+        for (i, v) in a.values.iter().enumerate() {
+            rows.push(
+                std::iter::once(format!("{v}"))
+                    .chain(cells[i].iter().cloned())
+                    .collect(),
+            );
+        }
+        let w: Vec<usize> = (0..=nb)
+            .map(|j| rows.iter().map(|r| r[j].chars().count()).max().unwrap_or(0))
+            .collect();
+        let mut s = String::new();
+        for r in &rows {
+            let line: Vec<String> = r
+                .iter()
+                .enumerate()
+                .map(|(j, x)| format!("{x:>w$}", w = w[j]))
+                .collect();
+            s.push_str(line.join("  ").trim_end());
+            s.push('\n');
+        }
+        Ok(s)
+    }
+
     /// A fixed-width text table: case, parameters, metrics, status.
     pub fn text_table(&self) -> String {
         let mut head: Vec<String> = vec!["case".into()];

@@ -160,3 +160,53 @@ fn inconsistent_shards_are_refused() {
         "{e}"
     );
 }
+
+/// A Table 4 style map from impact counts stored as metrics: cells are
+/// `solution_type(doubles, singles)`; a missing case reads `?`, a failed
+/// one `failed`. Here doubles = run − 8 for lash 2 and singles = lash / 2
+/// (a made-up closed form, so each cell is known).
+#[test]
+fn pivot_gives_a_table4_style_map() {
+    let sp = SweepSpec {
+        metric_names: vec!["impacts_double".into(), "impacts_single".into()],
+        ..spec()
+    };
+    let t = run(&sp, None, |_, p| {
+        if p == [13.0, 10.0] {
+            return Err("diverged".into());
+        }
+        let d = if p[1] == 2.0 { p[0] - 8.0 } else { 0.0 };
+        Ok(CaseOutcome {
+            metrics: vec![d, p[1] / 2.0],
+            case_file: None,
+        })
+    })
+    .unwrap();
+    let map = t
+        .pivot(|m| clonk_diagnose::impact::solution_type(m[0] as usize, m[1] as usize))
+        .unwrap();
+    let lines: Vec<&str> = map.lines().collect();
+    assert_eq!(lines.len(), 7, "{map}");
+    assert!(lines[0].trim_start().starts_with("run \\ lash"), "{map}");
+    assert!(lines[1].trim_start().starts_with("8 "), "{map}");
+    assert!(
+        lines[1].contains("S(1)") && lines[1].contains("S(5)"),
+        "{map}"
+    );
+    assert!(lines[3].contains("D(2)+S(1)"), "{map}");
+    assert!(lines[6].ends_with("failed"), "{map}");
+    assert_eq!(t.metric("impacts_single").unwrap()[4], 5.0);
+    let half = merge(
+        &[run(&sp, Some(Shard { index: 0, count: 2 }), |_, p| {
+            Ok(CaseOutcome {
+                metrics: vec![0.0, p[1]],
+                case_file: None,
+            })
+        })
+        .unwrap()],
+        &[],
+        true,
+    )
+    .unwrap();
+    assert!(half.pivot(|_| "x".into()).unwrap().contains('?'));
+}
