@@ -684,8 +684,79 @@ fn thin_svd(a: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>) {
 /// an accepted point. A model failure at a trial point only rejects that
 /// step.
 pub fn solve(problem: &Problem<'_>, options: &LmOptions) -> Result<FitReport> {
+    let start: Vec<f64> = problem.params.iter().map(|p| p.initial).collect();
+    solve_from(problem, &start, options)
+}
+
+/// The fits of a multi-start run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MultiStart {
+    /// The fit with the smallest sum of squares among the converged ones
+    /// (among all, if none converged).
+    pub best: FitReport,
+    /// Index of `best` in the starts.
+    pub best_start: usize,
+    /// Sum of squares reached from each start (NaN where the fit failed).
+    pub sums_of_squares: Vec<f64>,
+}
+
+/// Solve from several starting points in parallel and keep the best: the
+/// remedy for starts that end on a plateau or in a local minimum (NIST
+/// BoxBOD start 1, swapped mode pairs). Each start is a full parameter
+/// vector (physical units) inside the bounds.
+pub fn solve_multistart(
+    problem: &Problem<'_>,
+    starts: &[Vec<f64>],
+    options: &LmOptions,
+) -> Result<MultiStart> {
+    if starts.is_empty() {
+        return Err(DiagnoseError::Residual {
+            reason: "no starting points".into(),
+        });
+    }
+    let fits: Vec<Result<FitReport>> = starts
+        .par_iter()
+        .map(|s| solve_from(problem, s, options))
+        .collect();
+    let sums_of_squares: Vec<f64> = fits
+        .iter()
+        .map(|f| f.as_ref().map_or(f64::NAN, |r| r.sum_of_squares))
+        .collect();
+    let pick = |converged_only: bool| {
+        fits.iter()
+            .enumerate()
+            .filter_map(|(i, f)| f.as_ref().ok().map(|r| (i, r)))
+            .filter(|(_, r)| !converged_only || r.termination.converged())
+            .min_by(|a, b| a.1.sum_of_squares.total_cmp(&b.1.sum_of_squares))
+            .map(|(i, _)| i)
+    };
+    let Some(best_start) = pick(true).or_else(|| pick(false)) else {
+        // Every start failed: return the first error.
+        return Err(fits.into_iter().find_map(|f| f.err()).expect("a failure"));
+    };
+    let best = fits
+        .into_iter()
+        .nth(best_start)
+        .expect("index in range")
+        .expect("picked a success");
+    Ok(MultiStart {
+        best,
+        best_start,
+        sums_of_squares,
+    })
+}
+
+/// Solve starting from `start` (physical units) instead of the parameters'
+/// `initial` values.
+pub fn solve_from(problem: &Problem<'_>, start: &[f64], options: &LmOptions) -> Result<FitReport> {
     let params = &problem.params;
     let m = params.len();
+    if start.len() != m {
+        return Err(DiagnoseError::Parameter {
+            name: String::new(),
+            reason: format!("{} starting values for {m} parameters", start.len()),
+        });
+    }
     if m == 0 {
         return Err(DiagnoseError::Parameter {
             name: String::new(),
@@ -693,7 +764,7 @@ pub fn solve(problem: &Problem<'_>, options: &LmOptions) -> Result<FitReport> {
         });
     }
     for (i, p) in params.iter().enumerate() {
-        p.bound.check(&p.name, p.initial)?;
+        p.bound.check(&p.name, start[i])?;
         if params[..i].iter().any(|q| q.name == p.name) {
             return Err(DiagnoseError::Parameter {
                 name: p.name.clone(),
@@ -701,7 +772,7 @@ pub fn solve(problem: &Problem<'_>, options: &LmOptions) -> Result<FitReport> {
             });
         }
     }
-    let initial: Vec<f64> = params.iter().map(|p| p.initial).collect();
+    let initial: Vec<f64> = start.to_vec();
     let r_first =
         (problem.residual)(&initial).map_err(|reason| DiagnoseError::InitialEvaluation {
             params: fmt_params(params, &initial),
@@ -727,7 +798,8 @@ pub fn solve(problem: &Problem<'_>, options: &LmOptions) -> Result<FitReport> {
     };
     let mut u: Vec<f64> = params
         .iter()
-        .map(|p| p.bound.to_internal(p.initial))
+        .zip(start)
+        .map(|(p, &x)| p.bound.to_internal(x))
         .collect();
     let mut r = ev
         .eval(&u)

@@ -310,3 +310,32 @@ fn thurber_forward_differences() {
     );
     assert!(v >= 6.5 && s >= 6.0, "{rep}");
 }
+
+/// Multi-start: BoxBOD from both NIST starts in parallel; start 1 ends on
+/// the plateau (large SSR), start 2 at the certified minimum, which is
+/// returned (values to 9 digits, as from start 2 alone).
+#[test]
+fn boxbod_multistart_recovers_from_start1() {
+    use clonk_diagnose::lsq::solve_multistart;
+    let d = &BOXBOD;
+    let params = vec![Parameter::free("b1", 1.0), Parameter::free("b2", 1.0)];
+    let problem = Problem::new(params, |b: &[f64]| -> Result<Vec<f64>, String> {
+        Ok(d.x
+            .iter()
+            .zip(d.y)
+            .map(|(&x, &y)| y - (d.model)(b, x))
+            .collect())
+    });
+    let ms = solve_multistart(
+        &problem,
+        &[d.start1.to_vec(), d.start2.to_vec()],
+        &LmOptions::precise(),
+    )
+    .unwrap();
+    assert_eq!(ms.best_start, 1);
+    // Plateau SSR Σ(y − ȳ)² = 9771 vs the certified 1168.
+    assert!(ms.sums_of_squares[0] > 5.0 * ms.sums_of_squares[1]);
+    for (x, c) in ms.best.values.iter().zip(d.certified) {
+        assert!(lre(*x, *c) >= 9.0, "{}", ms.best);
+    }
+}
