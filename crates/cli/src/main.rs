@@ -11,6 +11,7 @@ mod gear;
 mod io;
 mod mesh;
 mod modes;
+mod spectra;
 mod units;
 
 #[derive(Parser)]
@@ -61,6 +62,24 @@ enum Command {
         /// Samples of the curve.
         #[arg(long, default_value_t = 360)]
         samples: usize,
+    },
+    /// Spectra of a recording (CSV, WAV, UFF58, clonk HDF5): Welch PSD,
+    /// amplitude spectrum, spectrogram, as HDF5 and PNG plots.
+    Spectra {
+        /// The recording.
+        recording: PathBuf,
+        /// Channels to analyse (repeatable; default all).
+        #[arg(long = "channel")]
+        channels: Vec<String>,
+        /// Welch segment length in samples.
+        #[arg(long, default_value_t = 4096)]
+        segment: usize,
+        /// Skip the spectrogram plots.
+        #[arg(long)]
+        no_spectrograms: bool,
+        /// Output directory.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
     },
 }
 
@@ -135,6 +154,19 @@ fn main() -> ExitCode {
             json,
             curve: curve.as_deref(),
             samples,
+        }),
+        Command::Spectra {
+            recording,
+            channels,
+            segment,
+            no_spectrograms,
+            out,
+        } => spectra::run(&spectra::SpectraArgs {
+            recording: &recording,
+            channels: &channels,
+            segment,
+            out: &out,
+            no_spectrograms,
         }),
     };
     match outcome {

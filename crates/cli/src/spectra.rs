@@ -1,0 +1,54 @@
+//! `clonk spectra RECORDING`: Welch PSD, amplitude spectrum and
+//! spectrogram of each channel of a recording (CSV, WAV, UFF58 or a clonk
+//! HDF5 run file), to `DIR/spectra.h5` and PNG plots.
+
+use std::path::Path;
+
+use clonk_signal::recording::Recording;
+use clonk_signal::report::{write_spectra, SpectraConfig};
+
+use crate::Outcome;
+
+pub struct SpectraArgs<'a> {
+    pub recording: &'a Path,
+    pub channels: &'a [String],
+    pub segment: usize,
+    pub out: &'a Path,
+    pub no_spectrograms: bool,
+}
+
+pub fn run(a: &SpectraArgs<'_>) -> anyhow::Result<Outcome> {
+    let rec = match Recording::read(a.recording) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(Outcome::BadInput);
+        }
+    };
+    let cfg = SpectraConfig {
+        segment_len: a.segment,
+        channels: a.channels.to_vec(),
+        spectrograms: !a.no_spectrograms,
+        ..SpectraConfig::default()
+    };
+    match write_spectra(&rec, &cfg, a.out) {
+        Ok(out) => {
+            println!(
+                "{}: {} channels, {} samples{}",
+                a.recording.display(),
+                rec.channels.len(),
+                rec.len(),
+                rec.fs.map(|f| format!(" at {f:.6} Hz")).unwrap_or_default()
+            );
+            println!("wrote {}", out.h5.display());
+            for p in &out.plots {
+                println!("wrote {}", p.display());
+            }
+            Ok(Outcome::Ok)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            Ok(Outcome::BadInput)
+        }
+    }
+}
