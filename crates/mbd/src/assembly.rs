@@ -18,7 +18,9 @@ fn dense(rows: usize, cols: usize, data: &[f64]) -> Mat<f64> {
 
 /// `x = A⁺ b` by SVD, singular values below `rel_cut · σ_max` treated as 0.
 fn pinv_solve(a: &Mat<f64>, b: &[f64], rel_cut: f64) -> Result<Vec<f64>> {
-    let svd = a.thin_svd().map_err(|_| MbdError::Decomposition { what: "SVD" })?;
+    let svd = a
+        .thin_svd()
+        .map_err(|_| MbdError::Decomposition { what: "SVD" })?;
     let (u, s, v) = (svd.U(), svd.S().column_vector(), svd.V());
     let smax = (0..s.nrows()).map(|k| s[k]).fold(0.0f64, f64::max);
     let mut x = vec![0.0; a.ncols()];
@@ -41,7 +43,13 @@ fn pinv_solve(a: &Mat<f64>, b: &[f64], rel_cut: f64) -> Result<Vec<f64>> {
 /// Newton on Φ(q, t) = 0 with least-norm corrections
 /// `δq = −Φ_q⁺ Φ`: moves an approximate configuration onto the constraint
 /// manifold by the smallest change. Returns the iterations used.
-pub fn assemble_positions<D: Dae>(dae: &D, t: f64, q: &mut [f64], tol: f64, max_iter: usize) -> Result<usize> {
+pub fn assemble_positions<D: Dae>(
+    dae: &D,
+    t: f64,
+    q: &mut [f64],
+    tol: f64,
+    max_iter: usize,
+) -> Result<usize> {
     let s = dae.sizes();
     let mut phi = vec![0.0; s.n_c];
     let mut qn = q.to_vec();
@@ -125,7 +133,10 @@ pub fn static_equilibrium<D: Dae>(
     for it in 0..=max_iter {
         eval(q, lambda, &mut r);
         dae.constraints_into(t, q, &mut phi);
-        res = r.iter().chain(phi.iter()).fold(0.0f64, |m, x| m.max(x.abs()));
+        res = r
+            .iter()
+            .chain(phi.iter())
+            .fold(0.0f64, |m, x| m.max(x.abs()));
         if res <= tol {
             return Ok(it);
         }

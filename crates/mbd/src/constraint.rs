@@ -103,7 +103,10 @@ impl Primitive {
                             dp: -a,
                             dphi: a.cross(&d),
                         },
-                        MarkerGradient { dp: a, dphi: V3::zeros() },
+                        MarkerGradient {
+                            dp: a,
+                            dphi: V3::zeros(),
+                        },
                     ],
                 )
             }
@@ -156,10 +159,34 @@ impl JointKind {
     pub fn primitives(self) -> &'static [Primitive] {
         use Primitive::*;
         match self {
-            JointKind::Fixed => &[Offset(0), Offset(1), Offset(2), Perpendicular(0, 2), Perpendicular(1, 2), Perpendicular(0, 1)],
-            JointKind::Revolute => &[Offset(0), Offset(1), Offset(2), Perpendicular(0, 2), Perpendicular(1, 2)],
-            JointKind::Translational => &[Offset(0), Offset(1), Perpendicular(0, 2), Perpendicular(1, 2), Perpendicular(0, 1)],
-            JointKind::Cylindrical => &[Offset(0), Offset(1), Perpendicular(0, 2), Perpendicular(1, 2)],
+            JointKind::Fixed => &[
+                Offset(0),
+                Offset(1),
+                Offset(2),
+                Perpendicular(0, 2),
+                Perpendicular(1, 2),
+                Perpendicular(0, 1),
+            ],
+            JointKind::Revolute => &[
+                Offset(0),
+                Offset(1),
+                Offset(2),
+                Perpendicular(0, 2),
+                Perpendicular(1, 2),
+            ],
+            JointKind::Translational => &[
+                Offset(0),
+                Offset(1),
+                Perpendicular(0, 2),
+                Perpendicular(1, 2),
+                Perpendicular(0, 1),
+            ],
+            JointKind::Cylindrical => &[
+                Offset(0),
+                Offset(1),
+                Perpendicular(0, 2),
+                Perpendicular(1, 2),
+            ],
             JointKind::Spherical => &[Offset(0), Offset(1), Offset(2)],
             JointKind::Universal => &[Offset(0), Offset(1), Offset(2), Perpendicular(0, 1)],
             JointKind::Planar => &[Offset(2), Perpendicular(0, 2), Perpendicular(1, 2)],
@@ -312,7 +339,13 @@ impl Coupler {
     /// `θ_b = ratio θ_a + offset`. The unwrapping references start at the
     /// given current angles `theta_a`, `theta_b`.
     #[must_use]
-    pub fn new(name: impl Into<String>, a: [MarkerId; 2], b: [MarkerId; 2], ratio: f64, offset: f64) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        a: [MarkerId; 2],
+        b: [MarkerId; 2],
+        ratio: f64,
+        offset: f64,
+    ) -> Self {
         Self {
             name: name.into(),
             markers: [a[0], a[1], b[0], b[1]],
@@ -331,14 +364,22 @@ impl Coupler {
     fn unwrapped(reference: f64, wrapped: f64) -> f64 {
         let two_pi = 2.0 * core::f64::consts::PI;
         let d = (wrapped - reference).rem_euclid(two_pi);
-        reference + if d > core::f64::consts::PI { d - two_pi } else { d }
+        reference
+            + if d > core::f64::consts::PI {
+                d - two_pi
+            } else {
+                d
+            }
     }
 
     /// Unwrapped angles of joints a and b.
     pub fn angles(&self, poses: &[Pose]) -> [f64; 2] {
         let (ta, _) = relative_angle(&poses[0], &poses[1]);
         let (tb, _) = relative_angle(&poses[2], &poses[3]);
-        [Self::unwrapped(self.reference[0], ta), Self::unwrapped(self.reference[1], tb)]
+        [
+            Self::unwrapped(self.reference[0], ta),
+            Self::unwrapped(self.reference[1], tb),
+        ]
     }
 }
 

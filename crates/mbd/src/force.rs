@@ -98,8 +98,10 @@ pub fn fd_wrench_jacobian<F: ForceElement + ?Sized>(
             let col = 6 * b + c % 6;
             for a in 0..m {
                 for r in 0..3 {
-                    out[(6 * a + r) * n + col] -= fac * (wp[a].force[r] - wm[a].force[r]) / (2.0 * h);
-                    out[(6 * a + 3 + r) * n + col] -= fac * (wp[a].torque[r] - wm[a].torque[r]) / (2.0 * h);
+                    out[(6 * a + r) * n + col] -=
+                        fac * (wp[a].force[r] - wm[a].force[r]) / (2.0 * h);
+                    out[(6 * a + 3 + r) * n + col] -=
+                        fac * (wp[a].torque[r] - wm[a].torque[r]) / (2.0 * h);
                 }
             }
         }
@@ -109,7 +111,12 @@ pub fn fd_wrench_jacobian<F: ForceElement + ?Sized>(
 /// Twist angle of marker j about marker i's z axis, `atan2(x_j·y_i, x_j·x_i)`
 /// (in (−π, π\]; for twists, not for accumulated rotation), and its rate.
 fn twist(si: &MarkerState, sj: &MarkerState) -> (f64, f64, V3) {
-    let (xi, yi, zi, xj) = (si.pose.axis(0), si.pose.axis(1), si.pose.axis(2), sj.pose.axis(0));
+    let (xi, yi, zi, xj) = (
+        si.pose.axis(0),
+        si.pose.axis(1),
+        si.pose.axis(2),
+        sj.pose.axis(0),
+    );
     let th = xj.dot(&yi).atan2(xj.dot(&xi));
     (th, (sj.omega - si.omega).dot(&zi), zi)
 }
@@ -126,7 +133,12 @@ pub struct AppliedTorque {
 impl AppliedTorque {
     /// Torque `law(t) · axis_local` (marker axes, normalised) on `marker`.
     #[must_use]
-    pub fn new(name: impl Into<String>, marker: MarkerId, axis_local: V3, law: Box<dyn TimeLaw>) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        marker: MarkerId,
+        axis_local: V3,
+        law: Box<dyn TimeLaw>,
+    ) -> Self {
         Self {
             name: name.into(),
             markers: [marker],
@@ -164,7 +176,12 @@ pub struct AppliedForce {
 impl AppliedForce {
     /// Force `law(t) · direction_local` (marker axes, normalised).
     #[must_use]
-    pub fn new(name: impl Into<String>, marker: MarkerId, direction_local: V3, law: Box<dyn TimeLaw>) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        marker: MarkerId,
+        direction_local: V3,
+        law: Box<dyn TimeLaw>,
+    ) -> Self {
         Self {
             name: name.into(),
             markers: [marker],
@@ -306,7 +323,13 @@ pub struct Bushing {
 impl Bushing {
     /// Between markers i and j.
     #[must_use]
-    pub fn new(name: impl Into<String>, i: MarkerId, j: MarkerId, k: [f64; 6], c: [f64; 6]) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        i: MarkerId,
+        j: MarkerId,
+        k: [f64; 6],
+        c: [f64; 6],
+    ) -> Self {
         Self {
             name: name.into(),
             markers: [i, j],
@@ -340,7 +363,10 @@ impl ForceElement for Bushing {
         }
         let fj = -(ri * fl);
         let tj = -(ri * tl);
-        out[1] = Wrench { force: fj, torque: tj };
+        out[1] = Wrench {
+            force: fj,
+            torque: tj,
+        };
         out[0] = Wrench {
             force: -fj,
             torque: -tj - d.cross(&fj),
@@ -369,7 +395,13 @@ pub struct FrictionTorque {
 impl FrictionTorque {
     /// Coulomb friction `coulomb` regularised over `reg_rate`.
     #[must_use]
-    pub fn new(name: impl Into<String>, i: MarkerId, j: MarkerId, coulomb: f64, reg_rate: f64) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        i: MarkerId,
+        j: MarkerId,
+        coulomb: f64,
+        reg_rate: f64,
+    ) -> Self {
         Self {
             name: name.into(),
             markers: [i, j],
@@ -388,7 +420,8 @@ impl FrictionTorque {
     }
     /// Friction torque magnitude law at relative rate `w` (signed).
     pub fn torque_at(&self, w: f64) -> f64 {
-        let peak = self.coulomb + (self.stat - self.coulomb) * (-(w / self.stribeck_rate).powi(2)).exp();
+        let peak =
+            self.coulomb + (self.stat - self.coulomb) * (-(w / self.stribeck_rate).powi(2)).exp();
         -peak * (w / self.reg_rate).tanh()
     }
 }
@@ -437,7 +470,14 @@ pub struct RoadLoad {
 impl RoadLoad {
     /// Rolling resistance `c_rr · mass · g` only.
     #[must_use]
-    pub fn rolling(name: impl Into<String>, wheel: MarkerId, radius: f64, c_rr: f64, mass: f64, g: f64) -> Self {
+    pub fn rolling(
+        name: impl Into<String>,
+        wheel: MarkerId,
+        radius: f64,
+        c_rr: f64,
+        mass: f64,
+        g: f64,
+    ) -> Self {
         Self {
             name: name.into(),
             markers: [wheel],

@@ -33,13 +33,13 @@ pub mod rotation;
 pub mod sparse;
 pub mod system;
 
+pub use constraint::{Constraint, Coupler, Joint, JointKind, PrescribedRotation};
 pub use dae::{Dae, DaePoint, DaeSizes, MatrixFactors};
 pub use error::{MbdError, Result};
+pub use force::{ForceElement, Wrench};
 pub use integrator::{
     GenAlpha, GenAlphaCoefficients, IntegratorOptions, SolverStats, StateView, StepControl,
 };
-pub use sparse::{SparseLu, Stamp};
-pub use constraint::{Constraint, Coupler, Joint, JointKind, PrescribedRotation};
-pub use force::{ForceElement, Wrench};
 pub use marker::{MarkerId, MarkerKinematics, MarkerState, Pose};
+pub use sparse::{SparseLu, Stamp};
 pub use system::{BodyId, ConstraintId, RigidBody, System};

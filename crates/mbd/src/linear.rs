@@ -93,7 +93,9 @@ pub fn linearize<D: Dae>(dae: &D, x: &DaePoint<'_>) -> Result<Linearization> {
     } else {
         let bd = stamped_constraint_jacobian(dae, x.t, x.q)?;
         let b = Mat::from_fn(s.n_c, nv, |i, j| bd[i * nv + j]);
-        let svd = b.svd().map_err(|_| MbdError::Decomposition { what: "SVD of Φ_q" })?;
+        let svd = b.svd().map_err(|_| MbdError::Decomposition {
+            what: "SVD of Φ_q"
+        })?;
         let sv = svd.S().column_vector();
         let smax = (0..sv.nrows()).map(|i| sv[i]).fold(0.0f64, f64::max);
         let rank = (0..sv.nrows()).filter(|&i| sv[i] > 1e-9 * smax).count();
@@ -116,7 +118,9 @@ pub fn linearize<D: Dae>(dae: &D, x: &DaePoint<'_>) -> Result<Linearization> {
             a[(nd + i, nd + j)] = -mc[(i, j)];
         }
     }
-    let eig = a.eigen().map_err(|_| MbdError::Decomposition { what: "eigen" })?;
+    let eig = a
+        .eigen()
+        .map_err(|_| MbdError::Decomposition { what: "eigen" })?;
     let ev = eig.S().column_vector();
     let u = eig.U();
     let mut modes = Vec::new();
@@ -136,7 +140,10 @@ pub fn linearize<D: Dae>(dae: &D, x: &DaePoint<'_>) -> Result<Linearization> {
                 (re, im)
             })
             .collect();
-        let amax = shape.iter().map(|(a, b)| (a * a + b * b).sqrt()).fold(0.0f64, f64::max);
+        let amax = shape
+            .iter()
+            .map(|(a, b)| (a * a + b * b).sqrt())
+            .fold(0.0f64, f64::max);
         if amax > 0.0 {
             shape.iter_mut().for_each(|(a, b)| {
                 *a /= amax;

@@ -5,7 +5,9 @@
 use crate::rotation::{Quat, M3, V3};
 
 /// Index of a marker in its [`System`](crate::System).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct MarkerId(pub usize);
 
 /// Position and orientation of a frame in the world.

@@ -35,7 +35,10 @@ pub fn tangent_operator(psi: &V3) -> M3 {
         let p2 = phi * phi;
         (0.5 - p2 / 24.0, 1.0 / 6.0 - p2 / 120.0)
     } else {
-        ((1.0 - phi.cos()) / (phi * phi), (phi - phi.sin()) / (phi * phi * phi))
+        (
+            (1.0 - phi.cos()) / (phi * phi),
+            (phi - phi.sin()) / (phi * phi * phi),
+        )
     };
     M3::identity() - s * a + s * s * b
 }

@@ -11,7 +11,9 @@
 use std::cell::RefCell;
 use std::collections::HashSet;
 
-use crate::constraint::{Constraint, ConstraintEval, Coupler, Joint, JointKind, MAX_EQ, MAX_MARKERS};
+use crate::constraint::{
+    Constraint, ConstraintEval, Coupler, Joint, JointKind, MAX_EQ, MAX_MARKERS,
+};
 use crate::dae::{Dae, DaePoint, DaeSizes, MatrixFactors};
 use crate::error::{MbdError, Result};
 use crate::force::{ForceElement, Wrench, MAX_FORCE_MARKERS};
@@ -97,7 +99,10 @@ pub struct System {
 }
 
 fn body_v(v: &[f64], o: usize) -> (V3, V3) {
-    (V3::new(v[o], v[o + 1], v[o + 2]), V3::new(v[o + 3], v[o + 4], v[o + 5]))
+    (
+        V3::new(v[o], v[o + 1], v[o + 2]),
+        V3::new(v[o + 3], v[o + 4], v[o + 5]),
+    )
 }
 
 impl System {
@@ -126,7 +131,13 @@ impl System {
     /// Adds a rigid body.
     pub fn add_body(&mut self, body: RigidBody) -> Result<BodyId> {
         let positive = |x: f64| x.is_finite() && x > 0.0;
-        if !positive(body.mass) || !body.inertia.symmetric_eigenvalues().iter().all(|&x| positive(x)) {
+        if !positive(body.mass)
+            || !body
+                .inertia
+                .symmetric_eigenvalues()
+                .iter()
+                .all(|&x| positive(x))
+        {
             return Err(MbdError::InvalidParameter {
                 name: format!("{}.mass/inertia", body.name),
                 value: body.mass,
@@ -168,7 +179,12 @@ impl System {
 
     /// A marker on `body` placed at the world pose `(p, orientation)` of the
     /// body's initial configuration.
-    pub fn body_marker_world(&mut self, body: BodyId, p: V3, orientation: Quat) -> Result<MarkerId> {
+    pub fn body_marker_world(
+        &mut self,
+        body: BodyId,
+        p: V3,
+        orientation: Quat,
+    ) -> Result<MarkerId> {
         let b = self.bodies.get(body.0).ok_or(MbdError::UnknownReference {
             item: "marker".into(),
             kind: "body",
@@ -216,16 +232,31 @@ impl System {
     }
 
     /// Adds a joint of the library.
-    pub fn add_joint(&mut self, name: &str, kind: JointKind, i: MarkerId, j: MarkerId) -> Result<ConstraintId> {
+    pub fn add_joint(
+        &mut self,
+        name: &str,
+        kind: JointKind,
+        i: MarkerId,
+        j: MarkerId,
+    ) -> Result<ConstraintId> {
         self.add_constraint(Box::new(Joint::new(name, kind, i, j)))
     }
 
     /// Couples revolute joint a (markers `a`) to b: `θ_b = ratio θ_a`,
     /// measured from the initial configuration.
-    pub fn add_coupler(&mut self, name: &str, a: [MarkerId; 2], b: [MarkerId; 2], ratio: f64) -> Result<ConstraintId> {
+    pub fn add_coupler(
+        &mut self,
+        name: &str,
+        a: [MarkerId; 2],
+        b: [MarkerId; 2],
+        ratio: f64,
+    ) -> Result<ConstraintId> {
         self.check_markers(name, &[a[0], a[1], b[0], b[1]])?;
         let (q, _) = self.initial_state();
-        let poses: Vec<Pose> = [a[0], a[1], b[0], b[1]].iter().map(|m| self.markers[m.0].pose(&q)).collect();
+        let poses: Vec<Pose> = [a[0], a[1], b[0], b[1]]
+            .iter()
+            .map(|m| self.markers[m.0].pose(&q))
+            .collect();
         let mut probe = Coupler::new(name, a, b, ratio, 0.0);
         let [ta, tb] = probe.angles(&poses);
         probe = Coupler::new(name, a, b, ratio, tb - ratio * ta);
@@ -266,11 +297,14 @@ impl System {
     /// Switches equation `eq` of constraint `c` off (a redundant equation
     /// found by [`crate::assembly::rank_check`]) or back on.
     pub fn set_equation_active(&mut self, c: ConstraintId, eq: usize, active: bool) -> Result<()> {
-        let s = self.constraints.get_mut(c.0).ok_or(MbdError::UnknownReference {
-            item: "set_equation_active".into(),
-            kind: "constraint",
-            index: c.0,
-        })?;
+        let s = self
+            .constraints
+            .get_mut(c.0)
+            .ok_or(MbdError::UnknownReference {
+                item: "set_equation_active".into(),
+                kind: "constraint",
+                index: c.0,
+            })?;
         if eq >= s.c.n_eq() {
             return Err(MbdError::UnknownReference {
                 item: s.c.name().to_string(),
@@ -371,7 +405,14 @@ impl System {
 
     /// Adds `λ_c Φ_c,q` of constraint slot `s` (generalised constraint force
     /// of its active rows) into `out` via `emit(dof, value)`.
-    fn constraint_force(&self, s: &ConstraintSlot, t: f64, q: &[f64], lambda: &[f64], emit: &mut dyn FnMut(usize, f64)) {
+    fn constraint_force(
+        &self,
+        s: &ConstraintSlot,
+        t: f64,
+        q: &[f64],
+        lambda: &[f64],
+        emit: &mut dyn FnMut(usize, f64),
+    ) {
         let ms = s.c.markers();
         let mut poses = [Pose::identity(); MAX_MARKERS];
         self.poses(q, ms, &mut poses);
@@ -398,7 +439,12 @@ impl System {
         for k in 0..3 {
             q[o + k] += dv[k];
         }
-        let quat = Quat::new_normalize(nalgebra::Quaternion::new(q[o + 3], q[o + 4], q[o + 5], q[o + 6]));
+        let quat = Quat::new_normalize(nalgebra::Quaternion::new(
+            q[o + 3],
+            q[o + 4],
+            q[o + 5],
+            q[o + 6],
+        ));
         let nq = (quat * exp_so3(&V3::new(dv[3], dv[4], dv[5]))).into_inner();
         let n = nq.norm();
         q[o + 3] = nq.w / n;
@@ -519,7 +565,9 @@ impl Dae for System {
                 for rr in 0..6 {
                     let val = match (rr < 3, c < 3) {
                         (true, true) if rr == c => f.mass * b.mass,
-                        (false, false) => f.mass * b.inertia[(rr - 3, c - 3)] + f.damping * g[(rr - 3, c - 3)],
+                        (false, false) => {
+                            f.mass * b.inertia[(rr - 3, c - 3)] + f.damping * g[(rr - 3, c - 3)]
+                        }
                         _ => 0.0,
                     };
                     stamp.add(o + rr, o + c, val);
@@ -586,7 +634,14 @@ impl Dae for System {
                 for jb in 0..nb {
                     let body = ub[jb];
                     for c in 0..6 {
-                        let h = if c < 3 { 1e-7 * (1.0 + q[7 * body..7 * body + 3].iter().fold(0.0f64, |m, x| m.max(x.abs()))) } else { 1e-7 };
+                        let h = if c < 3 {
+                            1e-7 * (1.0
+                                + q[7 * body..7 * body + 3]
+                                    .iter()
+                                    .fold(0.0f64, |m, x| m.max(x.abs())))
+                        } else {
+                            1e-7
+                        };
                         let mut gp = [0.0; 6 * MAX_MARKERS];
                         let mut gm = [0.0; 6 * MAX_MARKERS];
                         for (sign, g) in [(1.0, &mut gp), (-1.0, &mut gm)] {
@@ -599,7 +654,8 @@ impl Dae for System {
                                     g[6 * pos + dof % 6] += val;
                                 }
                             });
-                            scratch[7 * body..7 * body + 7].copy_from_slice(&q[7 * body..7 * body + 7]);
+                            scratch[7 * body..7 * body + 7]
+                                .copy_from_slice(&q[7 * body..7 * body + 7]);
                         }
                         for rr in 0..6 * nb {
                             kloc[rr][6 * jb + c] = (gp[rr] - gm[rr]) / (2.0 * h);
@@ -611,7 +667,11 @@ impl Dae for System {
                 for jc in 0..nb {
                     for rr in 0..6 {
                         for cc in 0..6 {
-                            stamp.add(6 * ub[ja] + rr, 6 * ub[jc] + cc, f.stiffness * kloc[6 * ja + rr][6 * jc + cc]);
+                            stamp.add(
+                                6 * ub[ja] + rr,
+                                6 * ub[jc] + cc,
+                                f.stiffness * kloc[6 * ja + rr][6 * jc + cc],
+                            );
                         }
                     }
                 }
@@ -635,7 +695,11 @@ impl Dae for System {
                     let g = &ev.grad[e][mi];
                     for kc in 0..mk.n_columns() {
                         let col = mk.column(q, kc);
-                        stamp.add(s.rows[e], col.dof, g.dp.dot(&col.lin) + g.dphi.dot(&col.ang));
+                        stamp.add(
+                            s.rows[e],
+                            col.dof,
+                            g.dp.dot(&col.lin) + g.dphi.dot(&col.ang),
+                        );
                     }
                 }
             }

@@ -19,21 +19,42 @@ use clonk_mbd::{JointKind, MarkerId, PrescribedRotation, RigidBody, System};
 fn two_bodies() -> (System, [MarkerId; 4]) {
     let mut sys = System::new(V3::new(0.0, 0.0, -9.81));
     let b1 = sys
-        .add_body(
-            RigidBody::new("b1", 1.2, [0.01, 0.02, 0.03])
-                .at(V3::new(0.1, -0.2, 0.05), Quat::from_euler_angles(0.3, -0.2, 0.7)),
-        )
+        .add_body(RigidBody::new("b1", 1.2, [0.01, 0.02, 0.03]).at(
+            V3::new(0.1, -0.2, 0.05),
+            Quat::from_euler_angles(0.3, -0.2, 0.7),
+        ))
         .unwrap();
     let b2 = sys
-        .add_body(
-            RigidBody::new("b2", 0.7, [0.02, 0.015, 0.01])
-                .at(V3::new(0.35, 0.1, -0.1), Quat::from_euler_angles(-0.5, 0.4, 1.9)),
+        .add_body(RigidBody::new("b2", 0.7, [0.02, 0.015, 0.01]).at(
+            V3::new(0.35, 0.1, -0.1),
+            Quat::from_euler_angles(-0.5, 0.4, 1.9),
+        ))
+        .unwrap();
+    let m1 = sys
+        .body_marker(
+            b1,
+            V3::new(0.05, 0.1, -0.02),
+            Quat::from_euler_angles(0.1, 0.2, 0.3),
         )
         .unwrap();
-    let m1 = sys.body_marker(b1, V3::new(0.05, 0.1, -0.02), Quat::from_euler_angles(0.1, 0.2, 0.3)).unwrap();
-    let m2 = sys.body_marker(b2, V3::new(-0.03, 0.02, 0.12), Quat::from_euler_angles(-0.3, 0.05, 0.6)).unwrap();
-    let g = sys.ground_marker(V3::new(0.2, 0.0, 0.1), Quat::from_euler_angles(0.2, 0.0, -0.4));
-    let m3 = sys.body_marker(b2, V3::new(0.02, -0.04, 0.0), Quat::from_euler_angles(0.0, 0.3, 0.0)).unwrap();
+    let m2 = sys
+        .body_marker(
+            b2,
+            V3::new(-0.03, 0.02, 0.12),
+            Quat::from_euler_angles(-0.3, 0.05, 0.6),
+        )
+        .unwrap();
+    let g = sys.ground_marker(
+        V3::new(0.2, 0.0, 0.1),
+        Quat::from_euler_angles(0.2, 0.0, -0.4),
+    );
+    let m3 = sys
+        .body_marker(
+            b2,
+            V3::new(0.02, -0.04, 0.0),
+            Quat::from_euler_angles(0.0, 0.3, 0.0),
+        )
+        .unwrap();
     (sys, [m1, m2, g, m3])
 }
 
@@ -76,7 +97,8 @@ fn driver_and_coupler_match_finite_differences() {
         }),
     )))
     .unwrap();
-    sys.add_coupler("coupler", [m[2], m[0]], [m[0], m[3]], 2.5).unwrap();
+    sys.add_coupler("coupler", [m[2], m[0]], [m[0], m[3]], 2.5)
+        .unwrap();
     let (q, _) = sys.initial_state();
     let t = 0.07;
     let rep = check_constraint_jacobian(&sys, t, &q, 1e-6).unwrap();
