@@ -112,6 +112,14 @@ pub enum MbdError {
         /// The index given.
         index: usize,
     },
+    /// A flexible body has no interface node of that name.
+    #[error("flexible body {body:?} has no interface node {node:?}")]
+    UnknownNode {
+        /// Body name.
+        body: String,
+        /// Node asked for.
+        node: String,
+    },
     /// Two items share a name.
     #[error("duplicate name {name:?}")]
     DuplicateName {

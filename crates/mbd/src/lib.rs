@@ -23,6 +23,7 @@ pub mod constraint;
 pub mod dae;
 pub mod error;
 pub mod fdcheck;
+pub mod flexible;
 pub mod force;
 pub mod integrator;
 pub mod law;
@@ -36,10 +37,13 @@ pub mod system;
 pub use constraint::{Constraint, Coupler, Joint, JointKind, PrescribedRotation};
 pub use dae::{Dae, DaePoint, DaeSizes, MatrixFactors};
 pub use error::{MbdError, Result};
+pub use flexible::{
+    FlexibleBody, GeometricStiffness, InertialLoad, MassPoint, ModalBodyData, ModalNode,
+};
 pub use force::{ForceElement, Wrench};
 pub use integrator::{
     GenAlpha, GenAlphaCoefficients, IntegratorOptions, SolverStats, StateView, StepControl,
 };
 pub use marker::{MarkerId, MarkerKinematics, MarkerState, Pose};
 pub use sparse::{SparseLu, Stamp};
-pub use system::{BodyId, ConstraintId, RigidBody, System};
+pub use system::{BodyId, ConstraintId, FlexBodyId, RigidBody, System};

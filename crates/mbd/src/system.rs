@@ -16,6 +16,7 @@ use crate::constraint::{
 };
 use crate::dae::{Dae, DaePoint, DaeSizes, MatrixFactors};
 use crate::error::{MbdError, Result};
+use crate::flexible::{FlexDyn, FlexNodeMarker, FlexState, FlexWork, FlexibleBody};
 use crate::force::{ForceElement, Wrench, MAX_FORCE_MARKERS};
 use crate::marker::{BodyMarker, GroundMarker, MarkerId, MarkerKinematics, MarkerState, Pose};
 use crate::rotation::{exp_so3, skew, Quat, M3, V3};
@@ -24,6 +25,10 @@ use crate::sparse::Stamp;
 /// Index of a body.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub struct BodyId(pub usize);
+
+/// Index of a flexible body.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub struct FlexBodyId(pub usize);
 
 /// Index of a constraint (joint, driver or coupler).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -85,17 +90,65 @@ struct ConstraintSlot {
     rows: [usize; MAX_EQ],
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SlotKind {
+    Rigid(usize),
+    Flex(usize),
+}
+
+/// Where a body's coordinates live in q and v (bodies in order of
+/// addition, so adding a body never moves an earlier one).
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    kind: SlotKind,
+    q_off: usize,
+    v_off: usize,
+    n_q: usize,
+    n_v: usize,
+}
+
+/// Scratch of the flexible-body evaluations (reused, never reallocated
+/// once grown).
+#[derive(Debug, Default)]
+struct FlexScratch {
+    work: FlexWork,
+    mass: Vec<f64>,
+    cmat: Vec<f64>,
+    kmat: Vec<f64>,
+    rp: Vec<f64>,
+    rm: Vec<f64>,
+    qb: Vec<f64>,
+    vb: Vec<f64>,
+}
+
+/// Scratch of the constraint geometric stiffness.
+#[derive(Debug, Default)]
+struct GeoScratch {
+    q: Vec<f64>,
+    kloc: Vec<f64>,
+    gp: Vec<f64>,
+    gm: Vec<f64>,
+}
+
 /// A multibody system.
 #[derive(Debug)]
 pub struct System {
     gravity: V3,
     bodies: Vec<RigidBody>,
+    flex_init: Vec<FlexibleBody>,
+    flex: Vec<FlexDyn>,
+    slots: Vec<Slot>,
+    rigid_slot: Vec<usize>,
+    flex_slot: Vec<usize>,
+    n_q: usize,
+    n_v: usize,
+    flex_scratch: RefCell<FlexScratch>,
     markers: Vec<Box<dyn MarkerKinematics>>,
     constraints: Vec<ConstraintSlot>,
     forces: Vec<Box<dyn ForceElement>>,
     names: HashSet<String>,
     n_c: usize,
-    scratch: RefCell<Vec<f64>>,
+    scratch: RefCell<GeoScratch>,
 }
 
 fn body_v(v: &[f64], o: usize) -> (V3, V3) {
@@ -112,12 +165,20 @@ impl System {
         Self {
             gravity,
             bodies: Vec::new(),
+            flex_init: Vec::new(),
+            flex: Vec::new(),
+            slots: Vec::new(),
+            rigid_slot: Vec::new(),
+            flex_slot: Vec::new(),
+            n_q: 0,
+            n_v: 0,
+            flex_scratch: RefCell::new(FlexScratch::default()),
             markers: Vec::new(),
             constraints: Vec::new(),
             forces: Vec::new(),
             names: HashSet::new(),
             n_c: 0,
-            scratch: RefCell::new(Vec::new()),
+            scratch: RefCell::new(GeoScratch::default()),
         }
     }
 
@@ -146,7 +207,132 @@ impl System {
         }
         self.claim(&body.name)?;
         self.bodies.push(body);
+        self.push_slot(SlotKind::Rigid(self.bodies.len() - 1), 7, 6);
+        self.rigid_slot.push(self.slots.len() - 1);
         Ok(BodyId(self.bodies.len() - 1))
+    }
+
+    fn push_slot(&mut self, kind: SlotKind, n_q: usize, n_v: usize) {
+        self.slots.push(Slot {
+            kind,
+            q_off: self.n_q,
+            v_off: self.n_v,
+            n_q,
+            n_v,
+        });
+        self.n_q += n_q;
+        self.n_v += n_v;
+    }
+
+    /// Adds a floating-frame flexible body (see [`crate::flexible`]).
+    pub fn add_flexible_body(&mut self, body: FlexibleBody) -> Result<FlexBodyId> {
+        let dynamics = FlexDyn::new(&body.data)?;
+        let n = dynamics.n;
+        if body.eta.len() != n || body.eta_dot.len() != n {
+            return Err(MbdError::Dimension {
+                what: "initial modal coordinates",
+                expected: n,
+                got: body.eta.len().min(body.eta_dot.len()),
+            });
+        }
+        self.claim(&body.data.name)?;
+        self.flex.push(dynamics);
+        self.flex_init.push(body);
+        self.push_slot(SlotKind::Flex(self.flex.len() - 1), 7 + n, 6 + n);
+        self.flex_slot.push(self.slots.len() - 1);
+        Ok(FlexBodyId(self.flex.len() - 1))
+    }
+
+    fn flex_check(&self, b: FlexBodyId) -> Result<&Slot> {
+        self.flex_slot
+            .get(b.0)
+            .map(|&s| &self.slots[s])
+            .ok_or(MbdError::UnknownReference {
+                item: "marker".into(),
+                kind: "flexible body",
+                index: b.0,
+            })
+    }
+
+    /// A marker fixed to the floating frame of flexible body `b` (it does not
+    /// follow the deformation) at `p_local` with orientation `r_local`.
+    pub fn flex_frame_marker(
+        &mut self,
+        b: FlexBodyId,
+        p_local: V3,
+        r_local: Quat,
+    ) -> Result<MarkerId> {
+        let slot = *self.flex_check(b)?;
+        self.markers.push(Box::new(BodyMarker {
+            body: self.flex_slot[b.0],
+            q_offset: slot.q_off,
+            v_offset: slot.v_off,
+            p_local,
+            r_local: r_local.to_rotation_matrix().into_inner(),
+        }));
+        Ok(MarkerId(self.markers.len() - 1))
+    }
+
+    /// A marker at interface node `node` of flexible body `b`, oriented
+    /// `r_local` relative to the body axes in the undeformed state; it moves
+    /// and turns with the node's deformation.
+    pub fn flex_node_marker(
+        &mut self,
+        b: FlexBodyId,
+        node: &str,
+        r_local: Quat,
+    ) -> Result<MarkerId> {
+        let slot = *self.flex_check(b)?;
+        let fb = &self.flex[b.0];
+        let nd = fb
+            .nodes
+            .iter()
+            .find(|x| x.name == node)
+            .ok_or_else(|| MbdError::UnknownNode {
+                body: fb.name.clone(),
+                node: node.to_string(),
+            })?;
+        let marker = FlexNodeMarker {
+            body: self.flex_slot[b.0],
+            q_offset: slot.q_off,
+            v_offset: slot.v_off,
+            p0: V3::from(nd.position),
+            phi_t: nd.shape.iter().map(|s| V3::new(s[0], s[1], s[2])).collect(),
+            phi_r: nd.shape.iter().map(|s| V3::new(s[3], s[4], s[5])).collect(),
+            r_local: r_local.to_rotation_matrix().into_inner(),
+        };
+        self.markers.push(Box::new(marker));
+        Ok(MarkerId(self.markers.len() - 1))
+    }
+
+    /// Number of flexible bodies.
+    pub fn n_flexible_bodies(&self) -> usize {
+        self.flex.len()
+    }
+
+    /// Flexible body data as added.
+    pub fn flexible_body(&self, b: FlexBodyId) -> &FlexibleBody {
+        &self.flex_init[b.0]
+    }
+
+    /// `(q offset, v offset)` of rigid body `b`: its configuration is
+    /// `q[qo..qo + 7]`, its velocity `v[vo..vo + 6]`.
+    pub fn body_offsets(&self, b: BodyId) -> (usize, usize) {
+        let s = &self.slots[self.rigid_slot[b.0]];
+        (s.q_off, s.v_off)
+    }
+
+    /// `(q offset, v offset)` of flexible body `b`: `[x, quaternion, η]` at
+    /// `q[qo..qo + 7 + n]`, `[ẋ, Ω, η̇]` at `v[vo..vo + 6 + n]`.
+    pub fn flexible_body_offsets(&self, b: FlexBodyId) -> (usize, usize) {
+        let s = &self.slots[self.flex_slot[b.0]];
+        (s.q_off, s.v_off)
+    }
+
+    /// Modal coordinates η of flexible body `b` in `q`.
+    pub fn modal_coordinates<'a>(&self, b: FlexBodyId, q: &'a [f64]) -> &'a [f64] {
+        let s = &self.slots[self.flex_slot[b.0]];
+        &q[s.q_off + 7..s.q_off + s.n_q]
     }
 
     /// A marker fixed in the world.
@@ -167,10 +353,11 @@ impl System {
                 index: body.0,
             });
         }
+        let slot = self.slots[self.rigid_slot[body.0]];
         self.markers.push(Box::new(BodyMarker {
-            body: body.0,
-            q_offset: 7 * body.0,
-            v_offset: 6 * body.0,
+            body: self.rigid_slot[body.0],
+            q_offset: slot.q_off,
+            v_offset: slot.v_off,
             p_local,
             r_local: r_local.to_rotation_matrix().into_inner(),
         }));
@@ -348,24 +535,124 @@ impl System {
 
     /// Configuration and velocity from the bodies' initial data.
     pub fn initial_state(&self) -> (Vec<f64>, Vec<f64>) {
-        let mut q = vec![0.0; 7 * self.bodies.len()];
-        let mut v = vec![0.0; 6 * self.bodies.len()];
-        for (i, b) in self.bodies.iter().enumerate() {
-            q[7 * i..7 * i + 3].copy_from_slice(b.position.as_slice());
-            let c = b.orientation.quaternion().coords; // (i, j, k, w)
-            q[7 * i + 3] = c[3];
-            q[7 * i + 4] = c[0];
-            q[7 * i + 5] = c[1];
-            q[7 * i + 6] = c[2];
-            v[6 * i..6 * i + 3].copy_from_slice(b.velocity.as_slice());
-            v[6 * i + 3..6 * i + 6].copy_from_slice(b.omega_local.as_slice());
+        let mut q = vec![0.0; self.n_q];
+        let mut v = vec![0.0; self.n_v];
+        let put = |q: &mut [f64], v: &mut [f64], s: &Slot, x: &V3, o: &Quat, xd: &V3, om: &V3| {
+            let (qo, vo) = (s.q_off, s.v_off);
+            q[qo..qo + 3].copy_from_slice(x.as_slice());
+            let c = o.quaternion().coords; // (i, j, k, w)
+            q[qo + 3] = c[3];
+            q[qo + 4] = c[0];
+            q[qo + 5] = c[1];
+            q[qo + 6] = c[2];
+            v[vo..vo + 3].copy_from_slice(xd.as_slice());
+            v[vo + 3..vo + 6].copy_from_slice(om.as_slice());
+        };
+        for s in &self.slots {
+            match s.kind {
+                SlotKind::Rigid(i) => {
+                    let b = &self.bodies[i];
+                    put(
+                        &mut q,
+                        &mut v,
+                        s,
+                        &b.position,
+                        &b.orientation,
+                        &b.velocity,
+                        &b.omega_local,
+                    );
+                }
+                SlotKind::Flex(i) => {
+                    let b = &self.flex_init[i];
+                    put(
+                        &mut q,
+                        &mut v,
+                        s,
+                        &b.position,
+                        &b.orientation,
+                        &b.velocity,
+                        &b.omega_local,
+                    );
+                    q[s.q_off + 7..s.q_off + s.n_q].copy_from_slice(&b.eta);
+                    v[s.v_off + 6..s.v_off + s.n_v].copy_from_slice(&b.eta_dot);
+                }
+            }
         }
         (q, v)
     }
 
     /// Orientation of body `b` in `q`.
     pub fn body_rotation(&self, b: BodyId, q: &[f64]) -> M3 {
-        crate::marker::body_rotation(q, 7 * b.0)
+        crate::marker::body_rotation(q, self.slots[self.rigid_slot[b.0]].q_off)
+    }
+
+    /// Orientation of the floating frame of flexible body `b` in `q`.
+    pub fn flexible_body_rotation(&self, b: FlexBodyId, q: &[f64]) -> M3 {
+        crate::marker::body_rotation(q, self.slots[self.flex_slot[b.0]].q_off)
+    }
+
+    fn flex_state<'a>(&self, s: &Slot, q: &'a [f64], v: &'a [f64]) -> (V3, FlexState<'a>) {
+        let (qo, vo) = (s.q_off, s.v_off);
+        let (xd, om) = body_v(v, vo);
+        (
+            V3::new(q[qo], q[qo + 1], q[qo + 2]),
+            FlexState {
+                r: crate::marker::body_rotation(q, qo),
+                eta: &q[qo + 7..qo + s.n_q],
+                xd,
+                om,
+                etad: &v[vo + 6..vo + s.n_v],
+            },
+        )
+    }
+
+    /// Kinetic energy of all bodies, rigid and flexible \[J\].
+    pub fn kinetic_energy_at(&self, q: &[f64], v: &[f64]) -> f64 {
+        let mut e = self.kinetic_energy(v);
+        let mut sc = self.flex_scratch.borrow_mut();
+        let sc = &mut *sc;
+        for s in &self.slots {
+            if let SlotKind::Flex(i) = s.kind {
+                let r = crate::marker::body_rotation(q, s.q_off);
+                e += self.flex[i].kinetic_energy(
+                    &r,
+                    &q[s.q_off + 7..s.q_off + s.n_q],
+                    &v[s.v_off..s.v_off + s.n_v],
+                    &mut sc.work,
+                    &mut sc.mass,
+                );
+            }
+        }
+        e
+    }
+
+    /// Strain energy ½ ηᵀ K η of the flexible bodies \[J\].
+    pub fn strain_energy(&self, q: &[f64]) -> f64 {
+        self.slots
+            .iter()
+            .filter_map(|s| match s.kind {
+                SlotKind::Flex(i) => {
+                    Some(self.flex[i].strain_energy(&q[s.q_off + 7..s.q_off + s.n_q]))
+                }
+                SlotKind::Rigid(_) => None,
+            })
+            .sum()
+    }
+
+    /// Total linear momentum, world axes \[N s\].
+    pub fn linear_momentum(&self, q: &[f64], v: &[f64]) -> V3 {
+        let mut p = V3::zeros();
+        let mut sc = self.flex_scratch.borrow_mut();
+        for s in &self.slots {
+            match s.kind {
+                SlotKind::Rigid(i) => p += body_v(v, s.v_off).0 * self.bodies[i].mass,
+                SlotKind::Flex(i) => {
+                    let (x, st) = self.flex_state(s, q, v);
+                    p += self.flex[i].momentum(&x, &st, &mut sc.work).0;
+                }
+            }
+        }
+        p
     }
 
     /// State of marker `m`.
@@ -373,26 +660,42 @@ impl System {
         self.markers[m.0].state(q, v)
     }
 
-    /// Kinetic energy ½ Σ (m |ẋ|² + Ωᵀ J Ω) \[J\].
+    /// Kinetic energy of the rigid bodies, ½ Σ (m |ẋ|² + Ωᵀ J Ω) \[J\]
+    /// (flexible bodies need the configuration: [`System::kinetic_energy_at`]).
     pub fn kinetic_energy(&self, v: &[f64]) -> f64 {
-        self.bodies
+        self.slots
             .iter()
-            .enumerate()
-            .map(|(i, b)| {
-                let (xd, om) = body_v(v, 6 * i);
-                0.5 * (b.mass * xd.norm_squared() + om.dot(&(b.inertia * om)))
+            .filter_map(|s| match s.kind {
+                SlotKind::Rigid(i) => {
+                    let b = &self.bodies[i];
+                    let (xd, om) = body_v(v, s.v_off);
+                    Some(0.5 * (b.mass * xd.norm_squared() + om.dot(&(b.inertia * om))))
+                }
+                SlotKind::Flex(_) => None,
             })
             .sum()
     }
 
-    /// Total angular momentum about the world origin, world axes \[N m s\].
+    /// Total angular momentum about the world origin, world axes \[N m s\]
+    /// (rigid and flexible bodies).
     pub fn angular_momentum(&self, q: &[f64], v: &[f64]) -> V3 {
         let mut h = V3::zeros();
-        for (i, b) in self.bodies.iter().enumerate() {
-            let (xd, om) = body_v(v, 6 * i);
-            let r = crate::marker::body_rotation(q, 7 * i);
-            let x = V3::new(q[7 * i], q[7 * i + 1], q[7 * i + 2]);
-            h += r * (b.inertia * om) + x.cross(&(xd * b.mass));
+        let mut sc = self.flex_scratch.borrow_mut();
+        for s in &self.slots {
+            match s.kind {
+                SlotKind::Rigid(i) => {
+                    let b = &self.bodies[i];
+                    let (xd, om) = body_v(v, s.v_off);
+                    let r = crate::marker::body_rotation(q, s.q_off);
+                    let o = s.q_off;
+                    let x = V3::new(q[o], q[o + 1], q[o + 2]);
+                    h += r * (b.inertia * om) + x.cross(&(xd * b.mass));
+                }
+                SlotKind::Flex(i) => {
+                    let (x, st) = self.flex_state(s, q, v);
+                    h += self.flex[i].momentum(&x, &st, &mut sc.work).1;
+                }
+            }
         }
         h
     }
@@ -434,8 +737,8 @@ impl System {
         }
     }
 
-    fn retract_body(q: &mut [f64], body: usize, dv: &[f64; 6]) {
-        let o = 7 * body;
+    /// Frame part (position, quaternion) of a body at q offset `o`.
+    fn retract_frame(q: &mut [f64], o: usize, dv: &[f64]) {
         for k in 0..3 {
             q[o + k] += dv[k];
         }
@@ -451,6 +754,135 @@ impl System {
         q[o + 4] = nq.i / n;
         q[o + 5] = nq.j / n;
         q[o + 6] = nq.k / n;
+    }
+
+    /// Perturbs velocity-coordinate `c` of body slot `s` by `h` in `q`.
+    fn perturb_slot(q: &mut [f64], s: &Slot, c: usize, h: f64) {
+        if c < 6 {
+            let mut d = [0.0; 6];
+            d[c] = h;
+            Self::retract_frame(q, s.q_off, &d);
+        } else {
+            q[s.q_off + 7 + (c - 6)] += h;
+        }
+    }
+
+    /// Flexible body residual without the linear modal K η + D η̇.
+    #[allow(clippy::too_many_arguments)]
+    fn flex_residual_nl(
+        &self,
+        i: usize,
+        s: &Slot,
+        q: &[f64],
+        v: &[f64],
+        vdot: &[f64],
+        work: &mut FlexWork,
+        out: &mut [f64],
+    ) {
+        let (_, st) = self.flex_state(s, q, v);
+        let (xdd, omd) = body_v(vdot, s.v_off);
+        self.flex[i].residual_nonlinear(
+            &self.gravity,
+            &st,
+            &xdd,
+            &omd,
+            &vdot[s.v_off + 6..s.v_off + s.n_v],
+            work,
+            out,
+        );
+    }
+
+    /// Stamps the dense `(6 + n)²` block of flexible body `i`:
+    /// `f.mass M + f.damping (C_nl + D) + f.stiffness (K_nl + K)` with the
+    /// nonlinear parts by central differences of the body residual over its
+    /// own coordinates (local, cost O((6 + n) n²)).
+    fn flex_tangent(
+        &self,
+        i: usize,
+        s: &Slot,
+        x: &DaePoint<'_>,
+        f: MatrixFactors,
+        stamp: &mut Stamp,
+    ) {
+        let nv = s.n_v;
+        let fb = &self.flex[i];
+        if stamp.is_recording() {
+            for a in 0..nv {
+                for b in 0..nv {
+                    stamp.add(s.v_off + a, s.v_off + b, 0.0);
+                }
+            }
+            return;
+        }
+        let mut guard = self.flex_scratch.borrow_mut();
+        let sc = &mut *guard;
+        sc.mass.resize(nv * nv, 0.0);
+        sc.cmat.resize(nv * nv, 0.0);
+        sc.kmat.resize(nv * nv, 0.0);
+        sc.rp.resize(nv, 0.0);
+        sc.rm.resize(nv, 0.0);
+        let r = crate::marker::body_rotation(x.q, s.q_off);
+        fb.mass_matrix(
+            &r,
+            &x.q[s.q_off + 7..s.q_off + s.n_q],
+            &mut sc.work,
+            &mut sc.mass,
+        );
+        sc.cmat.iter_mut().for_each(|c| *c = 0.0);
+        sc.kmat.iter_mut().for_each(|c| *c = 0.0);
+        // Local copies: only this body's slice is perturbed.
+        sc.qb.clear();
+        sc.qb.extend_from_slice(x.q);
+        sc.vb.clear();
+        sc.vb.extend_from_slice(x.v);
+        if f.damping != 0.0 {
+            for c in 0..nv {
+                let h = 1e-7 * (1.0 + x.v[s.v_off + c].abs());
+                for sign in [1.0, -1.0] {
+                    sc.vb[s.v_off + c] = x.v[s.v_off + c] + sign * h;
+                    let out = if sign > 0.0 { &mut sc.rp } else { &mut sc.rm };
+                    self.flex_residual_nl(i, s, x.q, &sc.vb, x.vdot, &mut sc.work, out);
+                }
+                sc.vb[s.v_off + c] = x.v[s.v_off + c];
+                for a in 0..nv {
+                    sc.cmat[a * nv + c] = (sc.rp[a] - sc.rm[a]) / (2.0 * h);
+                }
+            }
+        }
+        if f.stiffness != 0.0 {
+            for c in 0..nv {
+                let scale = if c < 3 {
+                    1.0 + x.q[s.q_off..s.q_off + 3]
+                        .iter()
+                        .fold(0.0f64, |m, y| m.max(y.abs()))
+                } else if c < 6 {
+                    1.0
+                } else {
+                    1.0 + x.q[s.q_off + 1 + c].abs()
+                };
+                let h = 1e-7 * scale;
+                for sign in [1.0, -1.0] {
+                    Self::perturb_slot(&mut sc.qb, s, c, sign * h);
+                    let out = if sign > 0.0 { &mut sc.rp } else { &mut sc.rm };
+                    self.flex_residual_nl(i, s, &sc.qb, x.v, x.vdot, &mut sc.work, out);
+                    sc.qb[s.q_off..s.q_off + s.n_q].copy_from_slice(&x.q[s.q_off..s.q_off + s.n_q]);
+                }
+                for a in 0..nv {
+                    sc.kmat[a * nv + c] = (sc.rp[a] - sc.rm[a]) / (2.0 * h);
+                }
+            }
+        }
+        for a in 0..nv {
+            for b in 0..nv {
+                let mut val = f.mass * sc.mass[a * nv + b]
+                    + f.damping * sc.cmat[a * nv + b]
+                    + f.stiffness * sc.kmat[a * nv + b];
+                if a == b && a >= 6 {
+                    val += f.damping * fb.d[a - 6] + f.stiffness * fb.k[a - 6];
+                }
+                stamp.add(s.v_off + a, s.v_off + b, val);
+            }
+        }
     }
 
     /// Unique bodies of a marker list (≤ MAX_MARKERS), in first-seen order.
@@ -472,32 +904,49 @@ impl System {
 impl Dae for System {
     fn sizes(&self) -> DaeSizes {
         DaeSizes {
-            n_q: 7 * self.bodies.len(),
-            n_v: 6 * self.bodies.len(),
+            n_q: self.n_q,
+            n_v: self.n_v,
             n_c: self.n_c,
         }
     }
 
     fn retract_into(&self, q: &[f64], dv: &[f64], q_out: &mut [f64]) {
         q_out.copy_from_slice(q);
-        for i in 0..self.bodies.len() {
-            let mut d = [0.0; 6];
-            d.copy_from_slice(&dv[6 * i..6 * i + 6]);
-            Self::retract_body(q_out, i, &d);
+        for s in &self.slots {
+            Self::retract_frame(q_out, s.q_off, &dv[s.v_off..s.v_off + 6]);
+            for k in 6..s.n_v {
+                q_out[s.q_off + 1 + k] += dv[s.v_off + k];
+            }
         }
     }
 
     fn residual_into(&self, x: &DaePoint<'_>, r: &mut [f64]) {
         let (t, q, v, vdot, lambda) = (x.t, x.q, x.v, x.vdot, x.lambda);
-        for (i, b) in self.bodies.iter().enumerate() {
-            let o = 6 * i;
-            let (a, wd) = body_v(vdot, o);
-            let (_, w) = body_v(v, o);
-            let fl = a * b.mass - self.gravity * b.mass;
-            let jw = b.inertia * w;
-            let fr = b.inertia * wd + w.cross(&jw);
-            r[o..o + 3].copy_from_slice(fl.as_slice());
-            r[o + 3..o + 6].copy_from_slice(fr.as_slice());
+        {
+            let mut sc = self.flex_scratch.borrow_mut();
+            for s in &self.slots {
+                let o = s.v_off;
+                match s.kind {
+                    SlotKind::Rigid(i) => {
+                        let b = &self.bodies[i];
+                        let (a, wd) = body_v(vdot, o);
+                        let (_, w) = body_v(v, o);
+                        let fl = a * b.mass - self.gravity * b.mass;
+                        let jw = b.inertia * w;
+                        let fr = b.inertia * wd + w.cross(&jw);
+                        r[o..o + 3].copy_from_slice(fl.as_slice());
+                        r[o + 3..o + 6].copy_from_slice(fr.as_slice());
+                    }
+                    SlotKind::Flex(i) => {
+                        let out = &mut r[o..o + s.n_v];
+                        self.flex_residual_nl(i, s, q, v, vdot, &mut sc.work, out);
+                        let fb = &self.flex[i];
+                        for k in 0..fb.n {
+                            out[6 + k] += fb.k[k] * q[s.q_off + 7 + k] + fb.d[k] * v[o + 6 + k];
+                        }
+                    }
+                }
+            }
         }
         let mut states = [MarkerState {
             pose: Pose::identity(),
@@ -557,8 +1006,16 @@ impl Dae for System {
     fn tangent_matrix(&self, x: &DaePoint<'_>, f: MatrixFactors, stamp: &mut Stamp) {
         let (t, q, v, lambda) = (x.t, x.q, x.v, x.lambda);
         // Bodies: f.mass · diag(m I, J) + f.damping · gyroscopic.
-        for (i, b) in self.bodies.iter().enumerate() {
-            let o = 6 * i;
+        for s in &self.slots {
+            let i = match s.kind {
+                SlotKind::Rigid(i) => i,
+                SlotKind::Flex(i) => {
+                    self.flex_tangent(i, s, x, f, stamp);
+                    continue;
+                }
+            };
+            let b = &self.bodies[i];
+            let o = s.v_off;
             let (_, w) = body_v(v, o);
             let g = skew(&w) * b.inertia - skew(&(b.inertia * w));
             for c in 0..6 {
@@ -621,56 +1078,72 @@ impl Dae for System {
         }
         // Constraints: geometric stiffness ∂(Φ_qᵀ λ)/∂q by central
         // differences over the bodies each constraint touches.
-        let mut scratch = self.scratch.borrow_mut();
-        if scratch.len() != q.len() {
-            scratch.resize(q.len(), 0.0);
+        let mut guard = self.scratch.borrow_mut();
+        let sc = &mut *guard;
+        if sc.q.len() != q.len() {
+            sc.q.resize(q.len(), 0.0);
         }
-        scratch.copy_from_slice(q);
-        for s in &self.constraints {
-            let (ub, nb) = self.unique_bodies(s.c.markers());
-            let do_fd = !recording && f.stiffness != 0.0;
-            let mut kloc = [[0.0; 6 * MAX_MARKERS]; 6 * MAX_MARKERS];
+        sc.q.copy_from_slice(q);
+        for cs in &self.constraints {
+            let (ub, nb) = self.unique_bodies(cs.c.markers());
+            // Local numbering: the touched bodies' velocity coordinates in order.
+            let mut base = [0usize; MAX_MARKERS + 1];
+            for jb in 0..nb {
+                base[jb + 1] = base[jb] + self.slots[ub[jb]].n_v;
+            }
+            let nl = base[nb];
+            if sc.kloc.len() < nl * nl {
+                sc.kloc.resize(nl * nl, 0.0);
+                sc.gp.resize(nl, 0.0);
+                sc.gm.resize(nl, 0.0);
+            }
+            sc.kloc[..nl * nl].iter_mut().for_each(|x| *x = 0.0);
+            let do_fd = !recording && f.stiffness != 0.0 && cs.active.iter().any(|&a| a);
             if do_fd {
                 for jb in 0..nb {
-                    let body = ub[jb];
-                    for c in 0..6 {
+                    let sl = self.slots[ub[jb]];
+                    for c in 0..sl.n_v {
                         let h = if c < 3 {
                             1e-7 * (1.0
-                                + q[7 * body..7 * body + 3]
+                                + q[sl.q_off..sl.q_off + 3]
                                     .iter()
                                     .fold(0.0f64, |m, x| m.max(x.abs())))
-                        } else {
+                        } else if c < 6 {
                             1e-7
+                        } else {
+                            1e-7 * (1.0 + q[sl.q_off + 1 + c].abs())
                         };
-                        let mut gp = [0.0; 6 * MAX_MARKERS];
-                        let mut gm = [0.0; 6 * MAX_MARKERS];
-                        for (sign, g) in [(1.0, &mut gp), (-1.0, &mut gm)] {
-                            let mut d = [0.0; 6];
-                            d[c] = sign * h;
-                            Self::retract_body(&mut scratch, body, &d);
-                            self.constraint_force(s, t, &scratch, lambda, &mut |dof, val| {
-                                let bi = dof / 6;
-                                if let Some(pos) = ub[..nb].iter().position(|&x| x == bi) {
-                                    g[6 * pos + dof % 6] += val;
+                        for sign in [1.0, -1.0] {
+                            let g = if sign > 0.0 { &mut sc.gp } else { &mut sc.gm };
+                            g[..nl].iter_mut().for_each(|x| *x = 0.0);
+                            Self::perturb_slot(&mut sc.q, &sl, c, sign * h);
+                            self.constraint_force(cs, t, &sc.q, lambda, &mut |dof, val| {
+                                for kb in 0..nb {
+                                    let o = &self.slots[ub[kb]];
+                                    if dof >= o.v_off && dof < o.v_off + o.n_v {
+                                        g[base[kb] + dof - o.v_off] += val;
+                                    }
                                 }
                             });
-                            scratch[7 * body..7 * body + 7]
-                                .copy_from_slice(&q[7 * body..7 * body + 7]);
+                            sc.q[sl.q_off..sl.q_off + sl.n_q]
+                                .copy_from_slice(&q[sl.q_off..sl.q_off + sl.n_q]);
                         }
-                        for rr in 0..6 * nb {
-                            kloc[rr][6 * jb + c] = (gp[rr] - gm[rr]) / (2.0 * h);
+                        for rr in 0..nl {
+                            sc.kloc[rr * nl + base[jb] + c] = (sc.gp[rr] - sc.gm[rr]) / (2.0 * h);
                         }
                     }
                 }
             }
             for ja in 0..nb {
+                let sa = self.slots[ub[ja]];
                 for jc in 0..nb {
-                    for rr in 0..6 {
-                        for cc in 0..6 {
+                    let sb = self.slots[ub[jc]];
+                    for rr in 0..sa.n_v {
+                        for cc in 0..sb.n_v {
                             stamp.add(
-                                6 * ub[ja] + rr,
-                                6 * ub[jc] + cc,
-                                f.stiffness * kloc[6 * ja + rr][6 * jc + cc],
+                                sa.v_off + rr,
+                                sb.v_off + cc,
+                                f.stiffness * sc.kloc[(base[ja] + rr) * nl + base[jc] + cc],
                             );
                         }
                     }
