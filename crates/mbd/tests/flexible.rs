@@ -1,0 +1,561 @@
+//! Floating-frame modal flexible bodies: derivative checks, a free tube
+//! spinning at 1500 rpm (energy and angular momentum), and the spin-up
+//! beam of Kane, Ryan & Banerjee (1987) with and without geometric
+//! stiffening. The modal data are built analytically from Euler–Bernoulli
+//! beam modes by Gauss–Legendre quadrature (no dependence on `cms`).
+
+use clonk_mbd::dae::{Dae, DaePoint};
+use clonk_mbd::fdcheck::check_constraint_jacobian;
+use clonk_mbd::flexible::{GeometricStiffness, InertialLoad, MassPoint, ModalBodyData, ModalNode};
+use clonk_mbd::law::TimeLaw;
+use clonk_mbd::rotation::{Quat, V3};
+use clonk_mbd::sparse::Stamp;
+use clonk_mbd::{
+    FlexibleBody, GenAlpha, IntegratorOptions, JointKind, MatrixFactors, PrescribedRotation,
+    RigidBody, System,
+};
+
+/// 5-point Gauss–Legendre rule on [−1, 1] (Abramowitz & Stegun, Table 25.4).
+const GL5: [(f64, f64); 5] = [
+    (0.0, 0.568_888_888_888_888_9),
+    (-0.538_469_310_105_683, 0.478_628_670_499_366_5),
+    (0.538_469_310_105_683, 0.478_628_670_499_366_5),
+    (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
+    (0.906_179_845_938_664, 0.236_926_885_056_189_1),
+];
+
+/// Quadrature points (x, weight) on [a, b] with `segments` panels.
+fn quadrature(a: f64, b: f64, segments: usize) -> Vec<(f64, f64)> {
+    let h = (b - a) / segments as f64;
+    let mut out = Vec::new();
+    for s in 0..segments {
+        let c = a + (s as f64 + 0.5) * h;
+        for (xi, w) in GL5 {
+            out.push((c + 0.5 * h * xi, 0.5 * h * w));
+        }
+    }
+    out
+}
+
+/// Euler–Bernoulli beam mode (value, slope) for eigenvalue β on [0, L]:
+/// cantilever `cosh βx − cos βx − σ (sinh βx − sin βx)`,
+/// σ = (cosh βL + cos βL)/(sinh βL + sin βL); free–free
+/// `cosh βx + cos βx − σ (sinh βx + sin βx)`, σ = (cosh βL − cos βL)/(sinh βL − sin βL)
+/// (Blevins, *Formulas for Natural Frequency and Mode Shape*, Table 8-1).
+fn beam_mode(beta: f64, l: f64, x: f64, free: bool) -> (f64, f64) {
+    let (bl, bx) = (beta * l, beta * x);
+    if free {
+        let s = (bl.cosh() - bl.cos()) / (bl.sinh() - bl.sin());
+        (
+            bx.cosh() + bx.cos() - s * (bx.sinh() + bx.sin()),
+            beta * (bx.sinh() - bx.sin() - s * (bx.cosh() + bx.cos())),
+        )
+    } else {
+        let s = (bl.cosh() + bl.cos()) / (bl.sinh() + bl.sin());
+        (
+            bx.cosh() - bx.cos() - s * (bx.sinh() - bx.sin()),
+            beta * (bx.sinh() + bx.sin() - s * (bx.cosh() - bx.cos())),
+        )
+    }
+}
+
+/// Roots β_k L of cos βL cosh βL = −1 (cantilever) and = +1 (free–free),
+/// Blevins Table 8-1.
+const CANTILEVER: [f64; 6] = [
+    1.875_104_068_711_961,
+    4.694_091_132_974_175,
+    7.854_757_438_237_613,
+    10.995_540_734_875_47,
+    14.137_168_391_046_47,
+    17.278_759_532_088_24,
+];
+const FREE_FREE: [f64; 3] = [
+    4.730_040_744_862_704,
+    7.853_204_624_095_838,
+    10.995_607_838_001_67,
+];
+
+/// A beam along body x on [x0, x0 + L] of mass per length ρA and bending
+/// stiffness EI, with bending modes `betas` in the planes listed in
+/// `planes` (1 = y, 2 = z), mass-normalised. The cross-section mass sits on
+/// four points at radius `r` around the axis (so the axial inertia is
+/// ρA r² per length); nodes at both ends. `kg_spin_zz`: add the geometric
+/// stiffness of unit Ωz² (centrifugal tension ρA (L² − x²)/2 of a beam
+/// whose root is on the spin axis).
+#[allow(clippy::too_many_arguments)]
+fn beam_data(
+    name: &str,
+    x0: f64,
+    l: f64,
+    rho_a: f64,
+    ei: f64,
+    r: f64,
+    betas: &[f64],
+    planes: &[usize],
+    free: bool,
+    kg_spin_zz: bool,
+) -> ModalBodyData {
+    let quad = quadrature(0.0, l, 40);
+    // Modal mass of each unnormalised mode, ∫ρA φ² dx.
+    let norm: Vec<f64> = betas
+        .iter()
+        .map(|&b| {
+            quad.iter()
+                .map(|&(x, w)| w * rho_a * beam_mode(b / l, l, x, free).0.powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    let modes: Vec<(usize, usize)> = planes
+        .iter()
+        .flat_map(|&p| (0..betas.len()).map(move |k| (p, k)))
+        .collect();
+    let n = modes.len();
+    let shape_at = |x: f64| -> Vec<[f64; 6]> {
+        modes
+            .iter()
+            .map(|&(p, k)| {
+                let (phi, dphi) = beam_mode(betas[k] / l, l, x, free);
+                let (phi, dphi) = (phi / norm[k], dphi / norm[k]);
+                let mut s = [0.0; 6];
+                s[p] = phi;
+                // Small rotation of the section: about z for bending in y, about −y for bending in z.
+                if p == 1 {
+                    s[5] = dphi;
+                } else {
+                    s[4] = -dphi;
+                }
+                s
+            })
+            .collect()
+    };
+    let mut points = Vec::new();
+    for &(x, w) in &quad {
+        let sh = shape_at(x);
+        for (dy, dz) in [(r, 0.0), (-r, 0.0), (0.0, r), (0.0, -r)] {
+            points.push(MassPoint {
+                mass: 0.25 * w * rho_a,
+                position: [x0 + x, dy, dz],
+                shape: sh.iter().map(|s| [s[0], s[1], s[2]]).collect(),
+            });
+        }
+    }
+    let omega2: Vec<f64> = modes
+        .iter()
+        .map(|&(_, k)| (betas[k] / l).powi(4) * ei / rho_a)
+        .collect();
+    let nodes = vec![
+        ModalNode {
+            name: "root".into(),
+            position: [x0, 0.0, 0.0],
+            shape: shape_at(0.0),
+        },
+        ModalNode {
+            name: "tip".into(),
+            position: [x0 + l, 0.0, 0.0],
+            shape: shape_at(l),
+        },
+    ];
+    let mut data = ModalBodyData::from_mass_points(name, &points, omega2, vec![0.0; n], nodes);
+    if kg_spin_zz {
+        // K_g,kl = ∫ N(x) φ_k' φ_l' dx with N = ρA (L² − x²)/2 (hub radius 0).
+        let mut m = vec![0.0; n * n];
+        for &(x, w) in &quad {
+            let sh = shape_at(x);
+            let tension = rho_a * (l * l - x * x) / 2.0;
+            for a in 0..n {
+                for b in 0..n {
+                    // Slopes: φ_y' = s[5], φ_z' = −s[4]; only same-plane pairs couple.
+                    let sa = if modes[a].0 == 1 { sh[a][5] } else { -sh[a][4] };
+                    let sb = if modes[b].0 == 1 { sh[b][5] } else { -sh[b][4] };
+                    if modes[a].0 == modes[b].0 {
+                        m[a * n + b] += w * tension * sa * sb;
+                    }
+                }
+            }
+        }
+        data.geometric_stiffness.push(GeometricStiffness {
+            load: InertialLoad::SpinZZ,
+            matrix: m,
+        });
+    }
+    data
+}
+
+/// Derivative checks of the flexible body layer.
+///
+/// Reference: central differences (the shared `fdcheck` checker, and the
+/// same rule applied to the residual in v̇). (1) Φ_q of joints on
+/// interface-node markers against differences of Φ along every tangent
+/// direction including the modal coordinates, at a deformed, unassembled
+/// state; tolerance 1e-7 relative as for the rigid joints (truncation
+/// O(h²) ≈ 1e-12, round-off ≈ 1e-10). (2) The stamped mass matrix against
+/// ∂r/∂v̇ of the residual (which is linear in v̇, so central differences are
+/// exact up to round-off; tolerance 1e-8 relative): the inertia coupling
+/// written in the residual and in the Newton matrix must be the same.
+#[test]
+fn flexible_derivatives_match_finite_differences() {
+    let data = beam_data(
+        "tube",
+        -0.3,
+        0.6,
+        3.0,
+        5.9e4,
+        0.038,
+        &FREE_FREE[..2],
+        &[1, 2],
+        true,
+        false,
+    );
+    let n = data.n_modes();
+    let mut sys = System::new(V3::new(0.0, 0.0, -9.81));
+    let fb = sys
+        .add_flexible_body(
+            FlexibleBody::new(data)
+                .at(
+                    V3::new(0.1, -0.2, 0.3),
+                    Quat::from_euler_angles(0.3, -0.4, 0.8),
+                )
+                .moving(V3::new(0.5, -0.2, 0.1), V3::new(3.0, -2.0, 150.0))
+                .deformed(
+                    (0..n).map(|k| 1e-3 * (k as f64 + 1.0)).collect(),
+                    (0..n).map(|k| 0.2 - 0.1 * k as f64).collect(),
+                ),
+        )
+        .unwrap();
+    let b = sys
+        .add_body(RigidBody::new("yoke", 1.5, [0.01, 0.012, 0.02]).at(
+            V3::new(0.45, -0.1, 0.35),
+            Quat::from_euler_angles(0.1, 0.2, -0.3),
+        ))
+        .unwrap();
+    let tip = sys
+        .flex_node_marker(fb, "tip", Quat::from_euler_angles(0.2, 0.1, 0.0))
+        .unwrap();
+    let root = sys.flex_node_marker(fb, "root", Quat::identity()).unwrap();
+    let frame = sys
+        .flex_frame_marker(fb, V3::new(0.05, 0.0, 0.0), Quat::identity())
+        .unwrap();
+    let mb = sys
+        .body_marker(
+            b,
+            V3::new(-0.05, 0.02, 0.0),
+            Quat::from_euler_angles(0.0, 0.3, 0.1),
+        )
+        .unwrap();
+    let g = sys.ground_marker(V3::new(-0.25, 0.0, 0.3), Quat::identity());
+    for (name, kind, i, j) in [
+        ("u", JointKind::Universal, tip, mb),
+        ("f", JointKind::Fixed, g, root),
+        ("c", JointKind::Cylindrical, frame, mb),
+    ] {
+        sys.add_joint(name, kind, i, j).unwrap();
+    }
+    let (q, v) = sys.initial_state();
+    let rep = check_constraint_jacobian(&sys, 0.0, &q, 1e-6).unwrap();
+    eprintln!("flexible joints Φ_q: rel err {:.2e}", rep.relative());
+    assert!(rep.max_entry > 1e-2 && rep.relative() < 1e-7, "{rep:?}");
+    // Mass matrix against ∂r/∂v̇.
+    let s = sys.sizes();
+    let mut st = Stamp::new(s.n_v);
+    let vdot: Vec<f64> = (0..s.n_v).map(|k| 0.3 * (k as f64).sin()).collect();
+    let lam = vec![0.0; s.n_c];
+    let x = DaePoint {
+        t: 0.0,
+        q: &q,
+        v: &v,
+        vdot: &vdot,
+        lambda: &lam,
+    };
+    let f = MatrixFactors {
+        mass: 1.0,
+        damping: 0.0,
+        stiffness: 0.0,
+    };
+    sys.tangent_matrix(&x, f, &mut st);
+    st.finish_recording().unwrap();
+    st.begin_values();
+    sys.tangent_matrix(&x, f, &mut st);
+    st.end_values().unwrap();
+    let m = st.to_dense();
+    let (mut rp, mut rm) = (vec![0.0; s.n_v], vec![0.0; s.n_v]);
+    let mut worst = 0.0f64;
+    let mut scale = 0.0f64;
+    for j in 0..s.n_v {
+        let mut vp = vdot.clone();
+        vp[j] += 1.0;
+        sys.residual_into(&DaePoint { vdot: &vp, ..x }, &mut rp);
+        vp[j] -= 2.0;
+        sys.residual_into(&DaePoint { vdot: &vp, ..x }, &mut rm);
+        for i in 0..s.n_v {
+            let fd = (rp[i] - rm[i]) / 2.0;
+            worst = worst.max((fd - m[(i, j)]).abs());
+            scale = scale.max(m[(i, j)].abs());
+        }
+    }
+    eprintln!("mass matrix vs ∂r/∂v̇: max err {worst:.2e} (scale {scale:.2e})");
+    assert!(worst < 1e-8 * scale, "{worst:e}");
+}
+
+/// Free, undamped flexible tube (free–free bending modes in two planes)
+/// spinning at 1500 rpm about its axis with a coning component and an
+/// initial whirl vibration.
+///
+/// Reference: conservation laws of the continuous model — with no applied
+/// forces the total energy T + ½ ηᵀKη and the angular momentum about the
+/// world origin are invariants of the floating-frame equations (Shabana,
+/// *Dynamics of Multibody Systems*, §5.5, whose equations are Lagrange's
+/// for the kinetic energy ½ vᵀM(η)v). Units: J, N m s. Modal data:
+/// Euler–Bernoulli free–free modes β_k L = 4.730, 7.853 (Blevins Table
+/// 8-1) of a steel tube r = 38 mm, t = 1.65 mm, L = 0.6 m (ρA = 3.08 kg/m,
+/// EI = 5.9e4 N m², first bending 1.37 kHz). Tolerance 1e-6 relative over
+/// 1 s (the brief's), met with a factor ≈ 2 of margin (measured ΔE 4.5e-7,
+/// ΔH 4.9e-7): ρ∞ = 1 (no numerical dissipation of the elastic modes),
+/// h = 7e-6 s (ΔH is the O(h²) phase error of the coning, 1.3e-5 at
+/// h = 2e-5 s with four times the coning), and a Newton tolerance of 1e-14:
+/// with the default 1e-10 the max-norm test, dominated by the spin angle
+/// per step, leaves a Newton remainder in the stiff modal coordinates that
+/// shows as an energy drift ∝ h (8e-5 at h = 2e-5 s, 4e-5 at 1e-5 s),
+/// which vanishes without spin or without vibration. A missing Coriolis or
+/// centrifugal coupling term breaks the invariants at the 1e-3 level
+/// whatever the step.
+#[test]
+fn spinning_flexible_tube_conserves_energy_and_momentum() {
+    let data = beam_data(
+        "tube",
+        -0.3,
+        0.6,
+        3.076,
+        5.88e4,
+        0.0378,
+        &FREE_FREE[..2],
+        &[1, 2],
+        true,
+        false,
+    );
+    let n = data.n_modes();
+    let w = 1500.0 * std::f64::consts::TAU / 60.0;
+    let mut sys = System::new(V3::zeros());
+    let eta0: Vec<f64> = (0..n).map(|k| if k == 0 { 2e-4 } else { 0.0 }).collect();
+    let etad0: Vec<f64> = (0..n).map(|k| if k == 2 { 1.5 } else { 0.0 }).collect();
+    sys.add_flexible_body(
+        FlexibleBody::new(data)
+            .at(
+                V3::new(0.0, 0.1, 0.0),
+                Quat::from_euler_angles(0.1, 0.2, 0.0),
+            )
+            .moving(V3::new(0.2, 0.0, 0.0), V3::new(w, 0.005 * w, -0.0025 * w))
+            .deformed(eta0, etad0),
+    )
+    .unwrap();
+    let (q0, v0) = sys.initial_state();
+    let e0 = sys.kinetic_energy_at(&q0, &v0) + sys.strain_energy(&q0);
+    let h0 = sys.angular_momentum(&q0, &v0);
+    let u0 = sys.strain_energy(&q0);
+    let opts = IntegratorOptions {
+        rho_inf: 1.0,
+        h: 7e-6,
+        newton_tol: 1e-14,
+        ..IntegratorOptions::default()
+    };
+    let mut int = GenAlpha::new(&sys, 0.0, &q0, &v0, opts).unwrap();
+    let (mut de, mut dh, mut umax) = (0.0f64, 0.0f64, 0.0f64);
+    let probe = {
+        let d = beam_data(
+            "tube",
+            -0.3,
+            0.6,
+            3.076,
+            5.88e4,
+            0.0378,
+            &FREE_FREE[..2],
+            &[1, 2],
+            true,
+            false,
+        );
+        let mut p = System::new(V3::zeros());
+        p.add_flexible_body(FlexibleBody::new(d)).unwrap();
+        p
+    };
+    int.run(&mut sys, 1.0, |s| {
+        let u = probe.strain_energy(s.q);
+        umax = umax.max(u);
+        let e = probe.kinetic_energy_at(s.q, s.v) + u;
+        de = de.max((e - e0).abs() / e0);
+        dh = dh.max((probe.angular_momentum(s.q, s.v) - h0).norm() / h0.norm());
+    })
+    .unwrap();
+    eprintln!(
+        "flexible tube 1500 rpm, 1 s: E0 = {e0:.6} J (strain {u0:.3e}, max {umax:.3e}), max rel ΔE = {de:.3e}, \
+         max rel ΔH = {dh:.3e}; {:?}",
+        int.stats()
+    );
+    assert!(umax > 1e-3 * e0, "the elastic modes must carry energy");
+    assert!(de < 1e-6, "energy drift {de:e}");
+    assert!(dh < 1e-6, "momentum drift {dh:e}");
+}
+
+/// Hub angle of the spin-up manoeuvre (dae-references.md §4.2):
+/// θ = (Ωs/T)[t²/2 + (T/2π)²(cos(2πt/T) − 1)] for t ≤ T, Ωs (t − T/2) after.
+#[derive(Debug)]
+struct SpinUp {
+    omega_s: f64,
+    t_ramp: f64,
+}
+
+impl TimeLaw for SpinUp {
+    fn value(&self, t: f64) -> f64 {
+        let (w, tr) = (self.omega_s, self.t_ramp);
+        if t <= tr {
+            let c = tr / std::f64::consts::TAU;
+            w / tr * (0.5 * t * t + c * c * ((t / c).cos() - 1.0))
+        } else {
+            w * (t - 0.5 * tr)
+        }
+    }
+    fn rate(&self, t: f64) -> f64 {
+        let (w, tr) = (self.omega_s, self.t_ramp);
+        if t <= tr {
+            let c = tr / std::f64::consts::TAU;
+            w / tr * (t - c * (t / c).sin())
+        } else {
+            w
+        }
+    }
+}
+
+/// Runs the spin-up beam to `t_end`, returning (t, tip deflection in the hub
+/// frame) at every step.
+fn spin_up(kg: bool, t_end: f64) -> Vec<(f64, f64)> {
+    let (l, ei, rho_a) = (10.0, 1.4e4, 1.2);
+    let r = (2e-7f64 / 4e-4).sqrt();
+    let data = beam_data("beam", 0.0, l, rho_a, ei, r, &CANTILEVER, &[1], false, kg);
+    let mut sys = System::new(V3::zeros());
+    let fb = sys.add_flexible_body(FlexibleBody::new(data)).unwrap();
+    let g = sys.ground_marker(V3::zeros(), Quat::identity());
+    let hub = sys
+        .flex_frame_marker(fb, V3::zeros(), Quat::identity())
+        .unwrap();
+    let tip = sys.flex_node_marker(fb, "tip", Quat::identity()).unwrap();
+    sys.add_joint("hub", JointKind::Revolute, g, hub).unwrap();
+    sys.add_constraint(Box::new(PrescribedRotation::new(
+        "spin_up",
+        g,
+        hub,
+        Box::new(SpinUp {
+            omega_s: 6.0,
+            t_ramp: 15.0,
+        }),
+    )))
+    .unwrap();
+    let (q0, v0) = sys.initial_state();
+    let opts = IntegratorOptions {
+        rho_inf: 0.9,
+        h: 0.01,
+        ..IntegratorOptions::default()
+    };
+    let mut int = GenAlpha::new(&sys, 0.0, &q0, &v0, opts).unwrap();
+    let mut out = Vec::new();
+    let mut probe = System::new(V3::zeros());
+    let pf = probe
+        .add_flexible_body(FlexibleBody::new(beam_data(
+            "beam",
+            0.0,
+            l,
+            rho_a,
+            ei,
+            r,
+            &CANTILEVER,
+            &[1],
+            false,
+            false,
+        )))
+        .unwrap();
+    let ptip = probe.flex_node_marker(pf, "tip", Quat::identity()).unwrap();
+    let _ = tip;
+    int.run(&mut sys, t_end, |s| {
+        let p = probe.marker_state(ptip, s.q, s.v).pose.p;
+        let rot = probe.flexible_body_rotation(pf, s.q);
+        let local = rot.transpose() * (p - V3::new(s.q[0], s.q[1], s.q[2]));
+        out.push((s.t, local.y));
+    })
+    .unwrap();
+    out
+}
+
+/// Spin-up of a flexible beam (Kane, Ryan & Banerjee, J. Guidance 10 (1987)
+/// 139–151; L = 10 m, EI = 1.4e4 N m², ρA = 1.2 kg/m, Ωs = 6 rad/s reached
+/// over T = 15 s), six cantilever modes with geometric stiffening.
+///
+/// Reference: dae-references.md §4.2, column "modal + K_g (6 modes)"
+/// (M q̈ + [K + Ω²(K_g − M)] q = −Ω̇ p, computed independently) and the
+/// nonlinear Richardson peak −0.57375 m at t ≈ 6.76 s. Units: m. With
+/// transverse modes only, the floating-frame equations reduce exactly to
+/// that model, so the remaining difference is the time discretisation:
+/// at h = 0.01 s gen-α (ρ∞ = 0.9) is within 1.3e-5 / 3.1e-5 / 3.6e-5 m at
+/// t = 7 / 15 / 20 s (§4.2), hence the 1e-4 m tolerance on the table, and
+/// the brief's 2 % on the peak lag (met by far).
+#[test]
+fn spin_up_beam_with_geometric_stiffening() {
+    let hist = spin_up(true, 20.0);
+    let table = [
+        (1.0, -0.020543),
+        (3.0, -0.217286),
+        (5.0, -0.468781),
+        (7.0, -0.571832),
+        (9.0, -0.460405),
+        (11.0, -0.257272),
+        (13.0, -0.069177),
+        (15.0, 0.001294),
+        (17.0, -0.002517),
+        (20.0, 0.000757),
+    ];
+    let at = |t: f64| {
+        hist.iter()
+            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+            .unwrap()
+            .1
+    };
+    let mut worst = 0.0f64;
+    for (t, v) in table {
+        let e = (at(t) - v).abs();
+        eprintln!(
+            "t = {t:5.1}: v_tip = {:+.6} m (ref {v:+.6}), err {e:.2e}",
+            at(t)
+        );
+        worst = worst.max(e);
+    }
+    let (tp, vp) = hist
+        .iter()
+        .fold((0.0, 0.0), |m, &(t, v)| if v < m.1 { (t, v) } else { m });
+    let rel = (vp - -0.57375) / 0.57375;
+    eprintln!("peak lag {vp:.5} m at t = {tp:.2} s (nonlinear ref −0.57375 at 6.76 s: {:.2} %; modal ref −0.57437)", 100.0 * rel.abs());
+    assert!(worst < 1e-4, "max table error {worst:e} m");
+    assert!(rel.abs() < 0.02, "peak lag {vp} m");
+    assert!(
+        (vp - -0.57437).abs() < 2e-4 && (tp - 6.762).abs() < 0.03,
+        "{vp} at {tp}"
+    );
+}
+
+/// The same beam without geometric stiffening: Ωs = 6 rad/s exceeds the
+/// first cantilever frequency 3.7977 rad/s, so the effective stiffness
+/// ω1² − Ω² turns negative and the response diverges.
+///
+/// Reference: dae-references.md §4.2, column "modal, no K_g" (−0.5218 m at
+/// t = 5 s, −2.127 m at t = 8 s, −72.0 m at t = 10 s). Tolerance 1 %
+/// relative: the diverging solution amplifies the O(h²) time error.
+#[test]
+fn spin_up_beam_without_stiffening_diverges() {
+    let hist = spin_up(false, 10.0);
+    let at = |t: f64| {
+        hist.iter()
+            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+            .unwrap()
+            .1
+    };
+    for (t, v) in [(5.0, -0.5218), (8.0, -2.127), (10.0, -72.0)] {
+        eprintln!("no K_g: t = {t}: v_tip = {:.4} (ref {v})", at(t));
+        assert!(((at(t) - v) / v).abs() < 0.01, "t = {t}: {} vs {v}", at(t));
+    }
+}
