@@ -84,6 +84,18 @@ pub trait Dae {
     /// Stamps `Φ_q` (`n_c × n_v`, row = constraint, column = velocity).
     fn constraint_jacobian(&self, t: f64, q: &[f64], stamp: &mut Stamp);
 
+    /// Name of velocity coordinate `dof` for error messages (e.g.
+    /// `"body link3, ω_z"`).
+    fn coordinate_name(&self, dof: usize) -> String {
+        format!("velocity coordinate {dof}")
+    }
+
+    /// Name of constraint row `row` for error messages (e.g.
+    /// `"joint pin3, translation y"`).
+    fn equation_name_of_row(&self, row: usize) -> String {
+        format!("constraint equation {row}")
+    }
+
     /// Called once per accepted step (for example to update the revolution
     /// count behind an unwrapped joint angle).
     fn step_accepted(&mut self, t: f64, q: &[f64], v: &[f64]) -> Result<()> {

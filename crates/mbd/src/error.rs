@@ -8,9 +8,12 @@ pub enum MbdError {
     /// iteration matrix.
     #[error(
         "Newton iteration failed at t = {t:.9e} s (h = {h:.3e} s): iteration {iteration}, \
-         correction norm {residual:.3e} (m, rad)"
+         correction norm {residual:.3e} (m, rad); {location}"
     )]
     NewtonFailed {
+        /// Where: the coordinate with the largest correction and the
+        /// constraint equation with the largest violation, by name.
+        location: String,
         /// Time the step was aiming for \[s\].
         t: f64,
         /// Step size \[s\].
@@ -23,9 +26,11 @@ pub enum MbdError {
     /// The adaptive controller asked for a step below the minimum.
     #[error(
         "step size {h:.3e} s below minimum {h_min:.3e} s at t = {t:.9e} s \
-         (error estimate {error:.3e}, Newton iteration {iteration}, residual {residual:.3e})"
+         (error estimate {error:.3e}, Newton iteration {iteration}, residual {residual:.3e}); {location}"
     )]
     StepTooSmall {
+        /// Where the last attempt failed (see [`MbdError::NewtonFailed`]).
+        location: String,
         /// Time at the start of the failed step \[s\].
         t: f64,
         /// Step size that would be needed \[s\].
@@ -43,9 +48,11 @@ pub enum MbdError {
     /// singular iteration matrix.
     #[error(
         "singular iteration matrix at t = {t:.9e} s (h = {h:.3e} s), iteration {iteration}, \
-         residual {residual:.3e}"
+         residual {residual:.3e}; {location} (dependent constraints? see assembly::rank_check)"
     )]
     SingularMatrix {
+        /// Largest residuals by name.
+        location: String,
         /// Time \[s\].
         t: f64,
         /// Step size \[s\].
@@ -56,8 +63,10 @@ pub enum MbdError {
         residual: f64,
     },
     /// A residual, matrix entry or solution was NaN or infinite.
-    #[error("non-finite value in {what} at t = {t:.9e} s (h = {h:.3e} s), iteration {iteration}")]
+    #[error("non-finite value in {what} at t = {t:.9e} s (h = {h:.3e} s), iteration {iteration}; {location}")]
     NonFinite {
+        /// The first non-finite entry, by name.
+        location: String,
         /// Which quantity.
         what: &'static str,
         /// Time \[s\].

@@ -173,7 +173,11 @@ pub struct StateView<'a> {
 
 enum Attempt {
     Converged,
-    Failed { iteration: usize, residual: f64 },
+    Failed {
+        iteration: usize,
+        residual: f64,
+        location: String,
+    },
 }
 
 /// Generalized-α integrator owning its state, work vectors and the sparse
@@ -360,6 +364,7 @@ impl GenAlpha {
                 h: 0.0,
                 iteration: 0,
                 residual: norm_inf(&self.r),
+                location: self.locate(dae, false),
             });
         }
         self.stats.factorizations += 1;
@@ -419,12 +424,25 @@ impl GenAlpha {
         dae.constraint_jacobian(t, &self.q1, &mut self.stamp);
         self.stamp.end_values()?;
         self.stats.jacobian_evaluations += 1;
-        if self.stamp.values().iter().any(|x| !x.is_finite()) {
+        if let Some(k) = self.stamp.values().iter().position(|x| !x.is_finite()) {
+            let cp = self.stamp.col_ptr();
+            let col = (0..self.stamp.dim())
+                .find(|&j| (cp[j + 1] as usize) > k)
+                .unwrap_or(0);
+            let row = self.stamp.row_idx()[k] as usize;
+            let name = |i: usize| {
+                if i < nv {
+                    dae.coordinate_name(i)
+                } else {
+                    dae.equation_name_of_row(i - nv)
+                }
+            };
             return Err(MbdError::NonFinite {
                 what: "iteration matrix",
                 t,
                 h: self.h,
                 iteration: 0,
+                location: format!("entry (row {}, column {})", name(row), name(col)),
             });
         }
         Ok(())
@@ -478,6 +496,7 @@ impl GenAlpha {
                         t: t1,
                         h,
                         iteration: k,
+                        location: self.locate(dae, false),
                     });
                 }
                 for i in 0..nv {
@@ -496,6 +515,7 @@ impl GenAlpha {
                             h,
                             iteration: k,
                             residual: norm_inf(&self.rhs),
+                            location: self.locate(dae, false),
                         });
                     }
                     self.matrix_valid = true;
@@ -510,6 +530,7 @@ impl GenAlpha {
                         h,
                         iteration: k,
                         residual: norm_inf(&self.r),
+                        location: self.locate(dae, false),
                     });
                 }
                 let norm = norm_inf(&self.rhs[..nv]);
@@ -554,6 +575,7 @@ impl GenAlpha {
                     return Ok(Attempt::Failed {
                         iteration: k + 1,
                         residual: norm,
+                        location: self.locate(dae, true),
                     });
                 }
                 if k > 0 && theta > self.opts.refresh_contraction && !fresh {
@@ -569,6 +591,7 @@ impl GenAlpha {
             return Ok(Attempt::Failed {
                 iteration: self.opts.max_newton_iterations,
                 residual: last,
+                location: self.locate(dae, true),
             });
         }
     }
@@ -596,6 +619,7 @@ impl GenAlpha {
             Attempt::Failed {
                 iteration,
                 residual,
+                location,
             } => {
                 self.stats.rejected_newton += 1;
                 Err(MbdError::NewtonFailed {
@@ -603,9 +627,62 @@ impl GenAlpha {
                     h,
                     iteration,
                     residual,
+                    location,
                 })
             }
         }
+    }
+
+    /// Names the coordinates and equations behind a failure: with
+    /// `corrected`, the coordinate of the largest last Newton correction;
+    /// always the constraint equation of the largest violation and the
+    /// coordinate of the largest dynamic residual (NaN counts as largest).
+    fn locate<D: Dae>(&self, dae: &D, corrected: bool) -> String {
+        let nv = self.sizes.n_v;
+        let argmax = |x: &[f64]| {
+            x.iter()
+                .enumerate()
+                .fold(None, |m: Option<(usize, f64)>, (i, &v)| match m {
+                    Some((_, b)) if !(v.is_nan() || v.abs() > b) => m,
+                    Some((_, b)) if b.is_nan() => m,
+                    _ => Some((i, v.abs())),
+                })
+        };
+        let mut parts = Vec::new();
+        if corrected {
+            if let Some((i, v)) = argmax(&self.rhs[..nv]) {
+                parts.push(format!(
+                    "largest correction {v:.3e} in {}",
+                    dae.coordinate_name(i)
+                ));
+            }
+        }
+        if let Some((i, v)) = argmax(&self.phi) {
+            parts.push(format!(
+                "largest constraint violation {v:.3e} in {}",
+                dae.equation_name_of_row(i)
+            ));
+        }
+        if let Some((i, v)) = argmax(&self.r) {
+            parts.push(format!(
+                "largest dynamic residual {v:.3e} in {}",
+                dae.coordinate_name(i)
+            ));
+        }
+        parts.join("; ")
+    }
+
+    fn worst_error_coordinate(&self, h: f64, rtol: f64, atol: f64) -> usize {
+        let k = h * h * (self.c.beta - 1.0 / 6.0).abs();
+        let mut best = (0, 0.0f64);
+        for i in 0..self.sizes.n_v {
+            let e = k * (self.a1[i] - self.a[i]);
+            let sc = atol + rtol * (self.disp[i] + self.hdq[i]).abs().max(self.disp[i].abs());
+            if (e / sc).abs() > best.1 {
+                best = (i, (e / sc).abs());
+            }
+        }
+        best.0
     }
 
     fn error_estimate(&self, h: f64, rtol: f64, atol: f64) -> f64 {
@@ -687,6 +764,12 @@ impl GenAlpha {
                                         error: err,
                                         iteration: 0,
                                         residual: 0.0,
+                                        location: format!(
+                                            "largest error estimate in {}",
+                                            dae.coordinate_name(
+                                                self.worst_error_coordinate(h_try, rtol, atol)
+                                            )
+                                        ),
                                     });
                                 }
                             }
@@ -694,6 +777,7 @@ impl GenAlpha {
                         Attempt::Failed {
                             iteration,
                             residual,
+                            location,
                         } => {
                             self.stats.rejected_newton += 1;
                             h = h_try * 0.25;
@@ -705,6 +789,7 @@ impl GenAlpha {
                                     error: f64::NAN,
                                     iteration,
                                     residual,
+                                    location,
                                 });
                             }
                         }

@@ -1179,6 +1179,35 @@ impl Dae for System {
         }
     }
 
+    fn coordinate_name(&self, dof: usize) -> String {
+        const FRAME: [&str; 6] = ["x", "y", "z", "ω_x (body)", "ω_y (body)", "ω_z (body)"];
+        for s in &self.slots {
+            if dof >= s.v_off && dof < s.v_off + s.n_v {
+                let k = dof - s.v_off;
+                let (kind, name) = match s.kind {
+                    SlotKind::Rigid(i) => ("body", &self.bodies[i].name),
+                    SlotKind::Flex(i) => ("flexible body", &self.flex[i].name),
+                };
+                return if k < 6 {
+                    format!("{kind} {name}, {}", FRAME[k])
+                } else {
+                    format!("{kind} {name}, mode {}", k - 6)
+                };
+            }
+        }
+        format!("velocity coordinate {dof}")
+    }
+
+    fn equation_name_of_row(&self, row: usize) -> String {
+        match self.row_owners().get(row) {
+            Some(&(c, e)) => {
+                let (name, label) = self.equation_name(c, e);
+                format!("constraint {name}, {label}")
+            }
+            None => format!("constraint equation {row}"),
+        }
+    }
+
     fn step_accepted(&mut self, _t: f64, q: &[f64], _v: &[f64]) -> Result<()> {
         let mut poses = [Pose::identity(); MAX_MARKERS];
         for i in 0..self.constraints.len() {

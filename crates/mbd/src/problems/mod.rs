@@ -1,5 +1,7 @@
 //! Canonical problems shared by tests, benches and examples.
 
 pub mod andrews;
+pub mod chain;
 
 pub use andrews::Andrews;
+pub use chain::PendulumChain;
