@@ -393,3 +393,47 @@ fn spin_up_beam_without_stiffening_diverges() {
         assert!(((at(t) - v) / v).abs() < 0.01, "t = {t}: {} vs {v}", at(t));
     }
 }
+
+/// Cantilever under its own weight, found by `assembly::static_equilibrium`.
+///
+/// Reference: Euler–Bernoulli cantilever under a uniform load q = ρA g,
+/// tip deflection w(L) = q L⁴/(8 EI) (Timoshenko & Gere, *Mechanics of
+/// Materials*, Table G-1, case 1); L = 1 m, EI = 100 N m², ρA = 1 kg/m,
+/// g = 9.81 m/s² ⇒ w = 12.2625 mm. Units: m. Tolerance 1e-4 relative: with
+/// six cantilever modes the truncated modal series Σ φ_k(L)∫qφ_k/ω_k² misses
+/// terms decaying like k⁻⁵ (measured truncation 6e-6); a wrong sign or a
+/// missing gravity coupling of the modes fails by O(1).
+#[test]
+fn cantilever_static_deflection_under_gravity() {
+    let data = beam_data(
+        "beam",
+        0.0,
+        1.0,
+        1.0,
+        100.0,
+        0.01,
+        &CANTILEVER,
+        &[1],
+        false,
+        false,
+    );
+    let mut sys = System::new(V3::new(0.0, -9.81, 0.0));
+    let fb = sys.add_flexible_body(FlexibleBody::new(data)).unwrap();
+    let g = sys.ground_marker(V3::zeros(), Quat::identity());
+    let root = sys
+        .flex_frame_marker(fb, V3::zeros(), Quat::identity())
+        .unwrap();
+    let tip = sys.flex_node_marker(fb, "tip", Quat::identity()).unwrap();
+    sys.add_joint("clamp", JointKind::Fixed, g, root).unwrap();
+    let (mut q, v) = sys.initial_state();
+    let mut lambda = vec![0.0; sys.sizes().n_c];
+    let it =
+        clonk_mbd::assembly::static_equilibrium(&sys, 0.0, &mut q, &mut lambda, 1e-10, 20).unwrap();
+    let w = sys.marker_state(tip, &q, &v).pose.p.y;
+    let exact = -9.81 / (8.0 * 100.0);
+    eprintln!(
+        "cantilever tip {w:.9} m (exact {exact:.9}), {it} Newton iterations, η = {:?}",
+        sys.modal_coordinates(fb, &q)
+    );
+    assert!(((w - exact) / exact).abs() < 1e-4, "{w} vs {exact}");
+}
