@@ -517,6 +517,53 @@ impl System {
         out
     }
 
+    /// Reaction wrenches of constraint `c` on each of its markers (world
+    /// axes, torque about the marker origin), from the multipliers `lambda`
+    /// of the whole system at `(t, q)`: marker m receives
+    /// `−Σ_e λ_e (∂Φ_e/∂δp_m, ∂Φ_e/∂δφ_m)` over the active equations e, the
+    /// force the constraint exerts to hold it \[N, N m\].
+    pub fn constraint_reactions(
+        &self,
+        c: ConstraintId,
+        t: f64,
+        q: &[f64],
+        lambda: &[f64],
+    ) -> Vec<Wrench> {
+        let s = &self.constraints[c.0];
+        let ms = s.c.markers();
+        let mut poses = [Pose::identity(); MAX_MARKERS];
+        self.poses(q, ms, &mut poses);
+        let mut ev = ConstraintEval::default();
+        s.c.evaluate(t, &poses[..ms.len()], &mut ev);
+        (0..ms.len())
+            .map(|mi| {
+                let mut w = Wrench::default();
+                for e in 0..s.c.n_eq() {
+                    if s.active[e] {
+                        let l = lambda[s.rows[e]];
+                        w.force -= ev.grad[e][mi].dp * l;
+                        w.torque -= ev.grad[e][mi].dphi * l;
+                    }
+                }
+                w
+            })
+            .collect()
+    }
+
+    /// Wrenches of force element `index` (as returned by
+    /// [`System::add_force`]) on its markers at `(t, q, v)` \[N, N m\].
+    pub fn force_wrenches(&self, index: usize, t: f64, q: &[f64], v: &[f64]) -> Vec<Wrench> {
+        let f = &self.forces[index];
+        let states: Vec<MarkerState> = f
+            .markers()
+            .iter()
+            .map(|m| self.markers[m.0].state(q, v))
+            .collect();
+        let mut out = vec![Wrench::default(); states.len()];
+        f.wrenches(t, &states, &mut out);
+        out
+    }
+
     /// Name of constraint `c` and label of its equation `eq`.
     pub fn equation_name(&self, c: ConstraintId, eq: usize) -> (&str, &'static str) {
         let s = &self.constraints[c.0];

@@ -453,3 +453,68 @@ fn four_bar_redundant_constraints_reported() {
         "the mechanism must have moved"
     );
 }
+
+/// Joint reaction of a body hanging at rest from a spherical joint, 0.2 m
+/// below it, and of a revolute carrying a torque.
+///
+/// Reference: statics — the joint holds the weight, so the reaction on the
+/// body's marker is +m g (upwards) with no torque about the joint centre
+/// (the weight's line passes through it); a revolute joint about z holding
+/// a body against an applied torque τ z reacts with −τ z on the body (the
+/// joint's own rotation is free, so that torque must come from a
+/// prescribed drive: here the driver's multiplier). Units: N, N m.
+/// Tolerance 1e-9 relative: static equilibrium converges to 1e-12 N.
+#[test]
+fn joint_reactions_hold_the_load() {
+    let m = 2.5;
+    let mut sys = System::new(V3::new(0.0, -9.81, 0.0));
+    let b = sys
+        .add_body(
+            RigidBody::new("bob", m, [0.01, 0.01, 0.01])
+                .at(V3::new(0.0, -0.2, 0.0), Quat::identity()),
+        )
+        .unwrap();
+    let g = sys.ground_marker(V3::zeros(), Quat::identity());
+    let mb = sys
+        .body_marker_world(b, V3::zeros(), Quat::identity())
+        .unwrap();
+    let joint = sys.add_joint("hook", JointKind::Spherical, g, mb).unwrap();
+    let drive = sys
+        .add_constraint(Box::new(PrescribedRotation::new(
+            "hold",
+            g,
+            mb,
+            Box::new(Constant { value: 0.0 }),
+        )))
+        .unwrap();
+    let tau = 0.7;
+    sys.add_force(Box::new(AppliedTorque::new(
+        "twist",
+        mb,
+        V3::z(),
+        Box::new(Constant { value: tau }),
+    )))
+    .unwrap();
+    let (mut q, _) = sys.initial_state();
+    let mut lambda = vec![0.0; sys.sizes().n_c];
+    clonk_mbd::assembly::static_equilibrium(&sys, 0.0, &mut q, &mut lambda, 1e-12, 20).unwrap();
+    let w = sys.constraint_reactions(joint, 0.0, &q, &lambda);
+    let d = sys.constraint_reactions(drive, 0.0, &q, &lambda);
+    eprintln!("hook on bob: {:?}; hold on bob: {:?}", w[1], d[1]);
+    let weight = m * 9.81;
+    assert!(
+        (w[1].force - V3::new(0.0, weight, 0.0)).norm() < 1e-9 * weight,
+        "{:?}",
+        w[1]
+    );
+    assert!(w[1].torque.norm() < 1e-9 * weight, "{:?}", w[1]);
+    assert!(
+        (w[0].force + w[1].force).norm() < 1e-9 * weight,
+        "action = reaction"
+    );
+    assert!(
+        (d[1].torque - V3::new(0.0, 0.0, -tau)).norm() < 1e-9 * tau,
+        "{:?}",
+        d[1]
+    );
+}
