@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Side by side: the same tube mesh, clamped-clamped, solved by clonk and by
+# CalculiX (Debian package calculix-ccx; S4 shells, which ccx expands into
+# C3D8I solids). Prints per-mode frequency differences and the time ratio.
+#
+#   crates/fem/benches/peers/calculix_tube.sh [--mesh meshes/front_tube.msh]
+#       [--fmax 12000] [--count N] [--threads 2]
+#
+# Without --count, clonk finds all modes below --fmax (Sturm-checked) and
+# CalculiX is asked for the same number of modes up to --fmax. With
+# --count N both compute the lowest N modes (quick runs). Times are wall
+# clock: clonk from mesh read to frequencies (the example binary, release),
+# CalculiX for the whole `ccx` run (deck read, expansion, solve).
+set -euo pipefail
+
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../../../.." && pwd)
+mesh="$root/meshes/front_tube.msh"
+fmax=12000
+count=""
+threads=2
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --mesh) mesh=$(realpath "$2"); shift 2 ;;
+    --fmax) fmax="$2"; shift 2 ;;
+    --count) count="$2"; shift 2 ;;
+    --threads) threads="$2"; shift 2 ;;
+    *) echo "calculix_tube.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+command -v ccx >/dev/null || { echo "calculix_tube.sh: ccx not found (apt-get install -y calculix-ccx)" >&2; exit 1; }
+
+(cd "$root" && cargo build --quiet --release -p clonk-fem --example peer_tube)
+bin="$root/target/release/examples/peer_tube"
+work=$(mktemp -d "${TMPDIR:-/tmp}/calculix_tube.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+
+export RAYON_NUM_THREADS="$threads" OMP_NUM_THREADS="$threads" CCX_NPROC_EQUATION_SOLVER="$threads"
+if [ -n "$count" ]; then
+  "$bin" clonk "$mesh" --count "$count" > "$work/clonk.txt"
+else
+  "$bin" clonk "$mesh" --fmax "$fmax" > "$work/clonk.txt"
+fi
+read -r _ _ dof nmodes t_clonk _ t_eigen < <(grep '^# clonk' "$work/clonk.txt")
+"$bin" inp "$mesh" "$work/tube.inp" --count "$nmodes" --fmax "$fmax"
+
+t0=$(date +%s.%N)
+(cd "$work" && ccx -i tube > ccx.log 2>&1) || { tail -20 "$work/ccx.log" >&2; exit 1; }
+t1=$(date +%s.%N)
+t_ccx=$(echo "$t1 - $t0" | bc -l)
+
+# Eigenvalue table of the .dat file: MODE NO, EIGENVALUE, rad/time, cycles/time, imag.
+awk '/E I G E N V A L U E   O U T P U T/{on=1; next}
+     on && /P A R T I C I P A T I O N/{on=0}
+     on && NF==5 && $1 ~ /^[0-9]+$/ {print $1, $4}' "$work/tube.dat" > "$work/ccx.txt"
+
+echo "mesh: $mesh"
+echo "clonk: $dof DOF, $nmodes modes, ${t_clonk} s (eigen solve ${t_eigen} s)"
+echo "CalculiX: $(wc -l < "$work/ccx.txt") modes, ${t_ccx} s"
+grep -v '^#' "$work/clonk.txt" | join - "$work/ccx.txt" | awk -v tc="$t_clonk" -v tx="$t_ccx" '
+  BEGIN { printf "%5s %12s %12s %9s\n", "mode", "clonk_hz", "ccx_hz", "diff_%" }
+  { d = 100 * ($2 - $3) / $3; a = d < 0 ? -d : d; if (a > worst) worst = a; s += a; n++
+    printf "%5d %12.2f %12.2f %+9.3f\n", $1, $2, $3, d }
+  END { if (n) printf "modes compared %d, mean |diff| %.3f %%, max |diff| %.3f %%\n", n, s / n, worst
+        printf "time ratio CalculiX / clonk: %.1f\n", tx / tc }'
