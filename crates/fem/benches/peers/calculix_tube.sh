@@ -10,7 +10,9 @@
 # CalculiX is asked for the same number of modes up to --fmax. With
 # --count N both compute the lowest N modes (quick runs). Times are wall
 # clock: clonk from mesh read to frequencies (the example binary, release),
-# CalculiX for the whole `ccx` run (deck read, expansion, solve).
+# CalculiX for the whole `ccx` run (deck read, expansion, solve). CPU
+# seconds (user + system) are printed too: on a shared machine they are the
+# fairer measure of work.
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
@@ -36,18 +38,19 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/calculix_tube.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 
 export RAYON_NUM_THREADS="$threads" OMP_NUM_THREADS="$threads" CCX_NPROC_EQUATION_SOLVER="$threads"
-if [ -n "$count" ]; then
-  "$bin" clonk "$mesh" --count "$count" > "$work/clonk.txt"
-else
-  "$bin" clonk "$mesh" --fmax "$fmax" > "$work/clonk.txt"
-fi
+# bash's `time` keyword: wall, user and system seconds of the child.
+TIMEFORMAT='%R %U %S'
+if [ -n "$count" ]; then want=(--count "$count"); else want=(--fmax "$fmax"); fi
+{ time "$bin" clonk "$mesh" "${want[@]}" > "$work/clonk.txt"; } 2> "$work/clonk.time"
 read -r _ _ dof nmodes t_clonk _ t_eigen < <(grep '^# clonk' "$work/clonk.txt")
+read -r _ u_clonk s_clonk < "$work/clonk.time"
+c_clonk=$(echo "$u_clonk + $s_clonk" | bc -l)
 "$bin" inp "$mesh" "$work/tube.inp" --count "$nmodes" --fmax "$fmax"
 
-t0=$(date +%s.%N)
-(cd "$work" && ccx -i tube > ccx.log 2>&1) || { tail -20 "$work/ccx.log" >&2; exit 1; }
-t1=$(date +%s.%N)
-t_ccx=$(echo "$t1 - $t0" | bc -l)
+{ time (cd "$work" && ccx -i tube > ccx.log 2>&1); } 2> "$work/ccx.time" \
+  || { tail -20 "$work/ccx.log" >&2; exit 1; }
+read -r t_ccx u_ccx s_ccx < "$work/ccx.time"
+c_ccx=$(echo "$u_ccx + $s_ccx" | bc -l)
 
 # Eigenvalue table of the .dat file: MODE NO, EIGENVALUE, rad/time, cycles/time, imag.
 awk '/E I G E N V A L U E   O U T P U T/{on=1; next}
@@ -55,11 +58,12 @@ awk '/E I G E N V A L U E   O U T P U T/{on=1; next}
      on && NF==5 && $1 ~ /^[0-9]+$/ {print $1, $4}' "$work/tube.dat" > "$work/ccx.txt"
 
 echo "mesh: $mesh"
-echo "clonk: $dof DOF, $nmodes modes, ${t_clonk} s (eigen solve ${t_eigen} s)"
-echo "CalculiX: $(wc -l < "$work/ccx.txt") modes, ${t_ccx} s"
-grep -v '^#' "$work/clonk.txt" | join - "$work/ccx.txt" | awk -v tc="$t_clonk" -v tx="$t_ccx" '
+echo "clonk: $dof DOF, $nmodes modes, wall ${t_clonk} s (eigen solve ${t_eigen} s), CPU ${c_clonk} s"
+echo "CalculiX: $(wc -l < "$work/ccx.txt") modes, wall ${t_ccx} s, CPU ${c_ccx} s"
+grep -v '^#' "$work/clonk.txt" | join - "$work/ccx.txt" | awk -v tc="$t_clonk" -v tx="$t_ccx" \
+  -v cc="$c_clonk" -v cx="$c_ccx" '
   BEGIN { printf "%5s %12s %12s %9s\n", "mode", "clonk_hz", "ccx_hz", "diff_%" }
   { d = 100 * ($2 - $3) / $3; a = d < 0 ? -d : d; if (a > worst) worst = a; s += a; n++
     printf "%5d %12.2f %12.2f %+9.3f\n", $1, $2, $3, d }
   END { if (n) printf "modes compared %d, mean |diff| %.3f %%, max |diff| %.3f %%\n", n, s / n, worst
-        printf "time ratio CalculiX / clonk: %.1f\n", tx / tc }'
+        printf "time ratio CalculiX / clonk: wall %.1f, CPU %.1f\n", tx / tc, cx / cc }'
