@@ -72,8 +72,8 @@ pub enum ModalError {
 pub fn tie_interfaces(mut mesh: Mesh, interfaces: &[Interface]) -> Result<TiedMesh, ModalError> {
     let mut owner: Vec<Option<usize>> = vec![None; mesh.nodes.len()];
     let mut masters = Vec::with_capacity(interfaces.len());
-    let mut next_rbe2 = mesh.rbe2.iter().map(|r| r.id).max().unwrap_or(0) + 1;
-    let mut next_node_id = mesh.node_ids.iter().copied().max().unwrap_or(0) + 1;
+    let first_rbe2 = mesh.rbe2.iter().map(|r| r.id).max().unwrap_or(0) + 1;
+    let first_node_id = mesh.node_ids.iter().copied().max().unwrap_or(0) + 1;
     for (k, itf) in interfaces.iter().enumerate() {
         let Some(group) = mesh.groups.get(&itf.group) else {
             return Err(ModalError::UnknownGroup {
@@ -110,14 +110,12 @@ pub fn tie_interfaces(mut mesh: Mesh, interfaces: &[Interface]) -> Result<TiedMe
         });
         let master = mesh.nodes.len();
         mesh.nodes.push(position);
-        mesh.node_ids.push(next_node_id);
-        next_node_id += 1;
+        mesh.node_ids.push(first_node_id + k as u64);
         mesh.rbe2.push(Rbe2 {
-            id: next_rbe2,
+            id: first_rbe2 + k as u64,
             master,
             slaves,
         });
-        next_rbe2 += 1;
         mesh.groups.insert(
             format!("{}_master", itf.name),
             Group {
