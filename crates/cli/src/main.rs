@@ -11,6 +11,7 @@ mod gear;
 mod io;
 mod mesh;
 mod modes;
+mod reduce;
 mod spectra;
 mod units;
 
@@ -48,6 +49,21 @@ enum Command {
         /// Output directory for modes.csv and modes.h5.
         #[arg(long, default_value = "out")]
         out: PathBuf,
+    },
+    /// Craig–Bampton superelement of a flexible component (orthonormal
+    /// elastic modes, floating-frame inertia invariants) as an HDF5 file.
+    Reduce {
+        /// The component file (TOML, `[component]`).
+        component: PathBuf,
+        /// The superelement file to write (`meshes/NAME.se.h5`).
+        #[arg(long)]
+        out: PathBuf,
+        /// Keep N elastic modes (default: the component file's `modes.count`).
+        #[arg(long)]
+        count: Option<usize>,
+        /// Keep the fixed-interface modes below this frequency (`12kHz`).
+        #[arg(long)]
+        fmax: Option<String>,
     },
     /// ISO 6336-1 mesh stiffness of one gear pair, and its stiffness curve.
     Gear {
@@ -143,6 +159,17 @@ fn main() -> ExitCode {
             fmax: fmax.as_deref(),
             count,
             out: &out,
+        }),
+        Command::Reduce {
+            component,
+            out,
+            count,
+            fmax,
+        } => reduce::run(&reduce::ReduceArgs {
+            component: &component,
+            out: &out,
+            count,
+            fmax: fmax.as_deref(),
         }),
         Command::Gear {
             file,

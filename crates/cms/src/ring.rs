@@ -32,8 +32,8 @@ pub fn add_ring_interface(mesh: &mut Mesh, group: &str) -> Result<usize, String>
     }
     let mut c = [0.0; 3];
     for &n in &nodes {
-        for i in 0..3 {
-            c[i] += mesh.nodes[n][i];
+        for (ci, xi) in c.iter_mut().zip(mesh.nodes[n]) {
+            *ci += xi;
         }
     }
     for v in c.iter_mut() {

@@ -18,6 +18,9 @@
 //! - static stiffness: the full model's static solve (sparse Cholesky);
 //! - orthonormality: the definitions M̂ = I, K̂ = diag(ω²) (eq. 7–9).
 
+// Index loops mirror the tensor formulas.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use std::sync::OnceLock;

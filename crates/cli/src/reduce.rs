@@ -1,0 +1,152 @@
+//! `clonk reduce COMPONENT.toml --out meshes/NAME.se.h5`: Craig–Bampton
+//! superelement of a flexible component (clonk_cms), written as a
+//! superelement HDF5 file (docs/hdf5-schema.md).
+
+use std::path::Path;
+use std::time::Instant;
+
+use clonk_cms::{reduce, ModeSelection, ReduceOptions};
+use clonk_model::component::shell_model;
+use clonk_model::units::Dim;
+
+use crate::units::quantity;
+use crate::Outcome;
+
+pub struct ReduceArgs<'a> {
+    pub component: &'a Path,
+    pub out: &'a Path,
+    pub count: Option<usize>,
+    pub fmax: Option<&'a str>,
+}
+
+/// Seed 001 Table 1 rows of the three tubes: mass (kg), Ixx, Iyy, Izz
+/// (kg m², about the centre of mass), for the report.
+const TABLE_1: [(&str, &str, f64, [f64; 3]); 3] = [
+    ("front_tube", "row 7", 1.85, [2.76e-3, 6.28e-2, 6.25e-2]),
+    ("middle_tube", "row 12", 1.29, [1.74e-3, 2.12e-2, 2.12e-2]),
+    ("rear_tube", "row 18", 1.72, [2.33e-3, 4.99e-2, 4.99e-2]),
+];
+
+pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
+    let t0 = Instant::now();
+    let comp = match clonk_model::load_component(a.component) {
+        Ok(c) => c,
+        Err(e) => {
+            for d in e.diagnostics() {
+                eprintln!("error: {d}");
+            }
+            return Ok(Outcome::BadInput);
+        }
+    };
+    let fmax = match a.fmax.map(|f| quantity(f, Dim::FREQUENCY, "--fmax")) {
+        None => None,
+        Some(Ok(v)) => Some(v),
+        Some(Err(e)) => {
+            eprintln!("error: {e}");
+            return Ok(Outcome::BadInput);
+        }
+    };
+    let selection = match (a.count, fmax, comp.modes.count, comp.modes.fmax) {
+        (Some(_), Some(_), _, _) => {
+            eprintln!("error: give --count or --fmax, not both");
+            return Ok(Outcome::BadInput);
+        }
+        (Some(n), None, _, _) => ModeSelection::Count(n),
+        (None, Some(f), _, _) => ModeSelection::MaxFrequency(f),
+        // The paper's count wins over the basis limit when the file has both.
+        (None, None, Some(n), _) => ModeSelection::Count(n),
+        (None, None, None, Some(f)) => ModeSelection::MaxFrequency(f),
+        (None, None, None, None) => {
+            eprintln!(
+                "error: {}: component `{}` keeps no modes; give `modes = {{ count = ... }}` or `{{ fmax = ... }}`, or --count/--fmax",
+                a.component.display(),
+                comp.name
+            );
+            return Ok(Outcome::BadInput);
+        }
+    };
+    let sc = match shell_model(&comp) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(Outcome::BadInput);
+        }
+    };
+    let mut opts = ReduceOptions::new(&sc.name, sc.masters.clone(), selection);
+    opts.damping = comp.damping;
+    let (se, stats) = match reduce(&sc.model, &opts) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {}: {e}", a.component.display());
+            return Ok(Outcome::Failed);
+        }
+    };
+    if let Some(dir) = a.out.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir)?;
+        }
+    }
+    if let Err(e) = clonk_cms::io::write(&se, a.out) {
+        eprintln!("error: {e}");
+        return Ok(Outcome::Failed);
+    }
+    let inv = &se.invariants;
+    let c = inv.centre_of_mass();
+    let j = inv.inertia_about_centre();
+    println!(
+        "{}: {} ({} nodes, {} DOFs)",
+        se.name,
+        sc.mesh_path.display(),
+        se.source.nodes,
+        se.source.dofs
+    );
+    println!(
+        "  modes kept       {} elastic ({}: {} fixed-interface up to {:.1} Hz + {} boundary - 6 rigid)",
+        se.modes(),
+        se.selection.rule.describe(),
+        se.selection.fixed_interface_modes,
+        se.selection.fixed_interface_hz.last().copied().unwrap_or(0.0),
+        se.selection.boundary_dofs
+    );
+    let f = se.frequencies_hz();
+    println!(
+        "  frequencies      first {:.1} Hz, highest {:.1} Hz",
+        f.first().copied().unwrap_or(0.0),
+        se.selection.highest_hz
+    );
+    println!("  mass             {:.6} kg", inv.mass);
+    println!(
+        "  centre of mass   [{:.6}, {:.6}, {:.6}] m",
+        c[0], c[1], c[2]
+    );
+    println!(
+        "  inertia (cm)     Ixx {:.4e}  Iyy {:.4e}  Izz {:.4e}  Ixy {:.1e}  Iyz {:.1e}  Izx {:.1e} kg m^2",
+        j[0][0], j[1][1], j[2][2], j[0][1], j[1][2], j[2][0]
+    );
+    if let Some((_, row, m, ix)) = TABLE_1.iter().find(|t| t.0 == se.name) {
+        let pct = |a: f64, b: f64| 100.0 * (a / b - 1.0);
+        println!(
+            "  vs seed 001 Table 1 {row}: mass {:+.2} %, Ixx {:+.2} %, Iyy {:+.2} %, Izz {:+.2} %",
+            pct(inv.mass, *m),
+            pct(j[0][0], ix[0]),
+            pct(j[1][1], ix[1]),
+            pct(j[2][2], ix[2])
+        );
+    }
+    println!(
+        "  checks           max|M-I| {:.1e}, max|K-diag| {:.1e} (rel), rigid residual {:.1e}",
+        stats.orthonormality_mass, stats.orthonormality_stiffness, stats.rigid_residual
+    );
+    println!(
+        "  time             {:.2} s (assembly {:.2}, constraint modes {:.2}, eigen {:.2}, projection {:.2}, invariants {:.2}); total with I/O {:.2} s",
+        stats.total.as_secs_f64(),
+        stats.assembly.as_secs_f64(),
+        stats.constraint_modes.as_secs_f64(),
+        stats.eigen.as_secs_f64(),
+        stats.projection.as_secs_f64(),
+        stats.invariants.as_secs_f64(),
+        t0.elapsed().as_secs_f64()
+    );
+    println!("  wrote            {}", a.out.display());
+    Ok(Outcome::Ok)
+}
