@@ -12,6 +12,7 @@ mod io;
 mod mesh;
 mod modes;
 mod reduce;
+mod simulate;
 mod spectra;
 mod units;
 
@@ -96,6 +97,28 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out")]
         out: PathBuf,
+    },
+    /// Run a load case: static equilibrium, transient, DIR/run.h5 and DIR/run.png.
+    Simulate {
+        /// The model file (TOML).
+        model: PathBuf,
+        /// The load case to run.
+        #[arg(long)]
+        case: String,
+        /// Output directory.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Linearised damped frequencies, damping ratios and mode shapes.
+    Eigen {
+        /// The model file (TOML).
+        model: PathBuf,
+        /// The load case whose initial state to linearise about (default: the first).
+        #[arg(long)]
+        case: Option<String>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -195,6 +218,8 @@ fn main() -> ExitCode {
             out: &out,
             no_spectrograms,
         }),
+        Command::Simulate { model, case, out } => simulate::run(&model, &case, &out),
+        Command::Eigen { model, case, json } => simulate::eigen(&model, case.as_deref(), json),
     };
     match outcome {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
