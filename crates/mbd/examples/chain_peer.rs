@@ -31,12 +31,19 @@ fn main() {
     let (qo, _) = sys.body_offsets(last);
     let r = sys.body_rotation(last, q);
     let tip = V3::new(q[qo], q[qo + 1], q[qo + 2]) + r * V3::new(0.5 * chain.link_length, 0.0, 0.0);
+    let b10 = ids[9.min(n - 1)];
+    let (qo10, _) = sys.body_offsets(b10);
+    let p10 = V3::new(q[qo10], q[qo10 + 1], q[qo10 + 2])
+        + sys.body_rotation(b10, q) * V3::new(0.5 * chain.link_length, 0.0, 0.0);
     println!(
         "{{\"code\": \"clonk\", \"n\": {n}, \"h\": {h}, \"t_end\": {t_end}, \"wall_s\": {wall:.6}, \
-         \"tip\": [{:.12}, {:.12}, {:.12}], \"steps\": {}, \"newton_iterations\": {}, \"factorizations\": {}}}",
+         \"tip\": [{:.12}, {:.12}, {:.12}], \"p10\": [{:.12}, {:.12}, {:.12}], \"steps\": {}, \"newton_iterations\": {}, \"factorizations\": {}}}",
         tip.x,
         tip.y,
         tip.z,
+        p10.x,
+        p10.y,
+        p10.z,
         int.stats().steps,
         int.stats().newton_iterations,
         int.stats().factorizations

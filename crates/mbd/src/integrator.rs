@@ -567,7 +567,7 @@ impl GenAlpha {
                     return Ok(Attempt::Converged);
                 }
                 if k > 0 && theta >= 1.0 {
-                    if !fresh && !restarted {
+                    if !restarted {
                         self.matrix_valid = false;
                         restarted = true;
                         continue 'restart;
@@ -578,12 +578,19 @@ impl GenAlpha {
                         location: self.locate(dae, true),
                     });
                 }
-                if k > 0 && theta > self.opts.refresh_contraction && !fresh {
+                // Refresh a reused matrix when it contracts too slowly, or
+                // when at its rate the remaining iterations cannot reach
+                // the tolerance.
+                let remaining = self.opts.max_newton_iterations.saturating_sub(k + 1) as i32;
+                let hopeless =
+                    k > 0 && norm * theta.powi(remaining) / (1.0 - theta).max(1e-3) > tol;
+                if k > 0 && (theta > self.opts.refresh_contraction || hopeless) && !fresh {
                     refresh = true;
                 }
                 prev = norm;
             }
-            if !fresh && !restarted {
+            if !restarted {
+                // One more attempt from the predictor with a fresh matrix.
                 self.matrix_valid = false;
                 restarted = true;
                 continue 'restart;

@@ -169,3 +169,44 @@ fn same_input_same_bits() {
     );
     assert_eq!(a, b);
 }
+
+/// Regression (Newton stagnation with a reused matrix, found by the chain
+/// bench): a 10-link pendulum chain at h = 1e-3 s failed at t = 1.455 s
+/// when the whipping free end made the reused matrix contract at θ ≈ 0.15,
+/// too slowly for the iteration budget, and the refresh came only at the
+/// last iteration. Now the matrix is refreshed when its rate cannot reach
+/// the tolerance, and a failed attempt is retried once from the predictor
+/// with a fresh matrix.
+///
+/// Reference: index-3 generalized-α keeps Φ(q) = 0 at every step to the
+/// Newton tolerance (Arnold & Brüls 2007), so after 3 s all 50 joint
+/// equations must hold to 1e-9 m (links of 0.1 m), and the released chain
+/// must have fallen (the energy balance of a chain released from rest at
+/// y = 0 forces the centre of mass below 0). Units: m.
+#[test]
+fn regression_chain_newton_stagnation() {
+    use clonk_mbd::dae::Dae;
+    let (mut sys, ids) = PendulumChain::with_links(10).build().unwrap();
+    let (q0, v0) = sys.initial_state();
+    let opts = IntegratorOptions {
+        h: 1e-3,
+        ..IntegratorOptions::default()
+    };
+    let mut int = GenAlpha::new(&sys, 0.0, &q0, &v0, opts).unwrap();
+    int.run(&mut sys, 3.0, |_| {}).unwrap();
+    let s = int.state();
+    let mut phi = vec![0.0; sys.sizes().n_c];
+    sys.constraints_into(s.t, s.q, &mut phi);
+    let worst = phi.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let ycm: f64 = ids
+        .iter()
+        .map(|&b| s.q[sys.body_offsets(b).0 + 1])
+        .sum::<f64>()
+        / ids.len() as f64;
+    eprintln!(
+        "chain 10 links, 3 s: max |Φ| = {worst:.2e} m, mean link height {ycm:.4} m; {:?}",
+        int.stats()
+    );
+    assert!(worst < 1e-9, "{worst:e}");
+    assert!(ycm < -0.1, "{ycm}");
+}
