@@ -7,6 +7,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod check;
+mod gear;
+mod io;
+mod mesh;
+mod modes;
+mod reduce;
+mod spectra;
+mod units;
 
 #[derive(Parser)]
 #[command(name = "clonk", version, about = "Flexible multibody dynamics for driveline clunk and clonk", long_about = None)]
@@ -22,6 +29,97 @@ enum Command {
         /// The model file (TOML).
         model: PathBuf,
     },
+    /// Generate meshes.
+    Mesh {
+        #[command(subcommand)]
+        what: MeshCommand,
+    },
+    /// Natural modes of a flexible component (shell FE, shift-invert
+    /// Lanczos), classified as torsional, axial, bending or shell (n, m).
+    Modes {
+        /// The component file (TOML, `[component]`).
+        component: PathBuf,
+        /// All modes below this frequency (`12kHz`, `12000`); default: the
+        /// component file's `modes.fmax`.
+        #[arg(long)]
+        fmax: Option<String>,
+        /// The lowest N modes instead.
+        #[arg(long)]
+        count: Option<usize>,
+        /// Output directory for modes.csv and modes.h5.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Craig–Bampton superelement of a flexible component (orthonormal
+    /// elastic modes, floating-frame inertia invariants) as an HDF5 file.
+    Reduce {
+        /// The component file (TOML, `[component]`).
+        component: PathBuf,
+        /// The superelement file to write (`meshes/NAME.se.h5`).
+        #[arg(long)]
+        out: PathBuf,
+        /// Keep N elastic modes (default: the component file's `modes.count`).
+        #[arg(long)]
+        count: Option<usize>,
+        /// Keep the fixed-interface modes below this frequency (`12kHz`).
+        #[arg(long)]
+        fmax: Option<String>,
+    },
+    /// ISO 6336-1 mesh stiffness of one gear pair, and its stiffness curve.
+    Gear {
+        /// A gear-pair file (TOML, `[gear_pair]`).
+        file: PathBuf,
+        /// Print the figures as JSON (ISO units: mm, N/(mm um)).
+        #[arg(long)]
+        json: bool,
+        /// Write the stiffness over one mesh period as CSV.
+        #[arg(long)]
+        curve: Option<PathBuf>,
+        /// Samples of the curve.
+        #[arg(long, default_value_t = 360)]
+        samples: usize,
+    },
+    /// Spectra of a recording (CSV, WAV, UFF58, clonk HDF5): Welch PSD,
+    /// amplitude spectrum, spectrogram, as HDF5 and PNG plots.
+    Spectra {
+        /// The recording.
+        recording: PathBuf,
+        /// Channels to analyse (repeatable; default all).
+        #[arg(long = "channel")]
+        channels: Vec<String>,
+        /// Welch segment length in samples.
+        #[arg(long, default_value_t = 4096)]
+        segment: usize,
+        /// Skip the spectrogram plots.
+        #[arg(long)]
+        no_spectrograms: bool,
+        /// Output directory.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum MeshCommand {
+    /// A structured quad mesh of a thin tube along x, as Gmsh 4.1 with
+    /// physical groups `wall`, `end_a` (x = 0) and `end_b` (x = L).
+    Tube {
+        /// Mean radius (`38.62mm`, or metres).
+        #[arg(long, allow_hyphen_values = true)]
+        radius: String,
+        /// Length (`589mm`, or metres).
+        #[arg(long, allow_hyphen_values = true)]
+        length: String,
+        /// Elements around the circumference.
+        #[arg(long)]
+        around: usize,
+        /// Elements along the axis.
+        #[arg(long)]
+        along: usize,
+        /// Output file (.msh).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// How a command ended: success, a failed run, or bad input.
@@ -35,6 +133,68 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Check { model } => check::run(&model),
+        Command::Mesh {
+            what:
+                MeshCommand::Tube {
+                    radius,
+                    length,
+                    around,
+                    along,
+                    out,
+                },
+        } => mesh::tube(&mesh::TubeArgs {
+            radius: &radius,
+            length: &length,
+            around,
+            along,
+            out: &out,
+        }),
+        Command::Modes {
+            component,
+            fmax,
+            count,
+            out,
+        } => modes::run(&modes::ModesArgs {
+            component: &component,
+            fmax: fmax.as_deref(),
+            count,
+            out: &out,
+        }),
+        Command::Reduce {
+            component,
+            out,
+            count,
+            fmax,
+        } => reduce::run(&reduce::ReduceArgs {
+            component: &component,
+            out: &out,
+            count,
+            fmax: fmax.as_deref(),
+        }),
+        Command::Gear {
+            file,
+            json,
+            curve,
+            samples,
+        } => gear::run(&gear::GearArgs {
+            file: &file,
+            json,
+            curve: curve.as_deref(),
+            samples,
+        }),
+        Command::Spectra {
+            recording,
+            channels,
+            segment,
+            no_spectrograms,
+            out,
+        } => spectra::run(&spectra::SpectraArgs {
+            recording: &recording,
+            channels: &channels,
+            segment,
+            out: &out,
+            no_spectrograms,
+        }),
     };
     match outcome {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
