@@ -8,7 +8,10 @@
 #
 # Without --count, clonk finds all modes below --fmax (Sturm-checked) and
 # CalculiX is asked for the same number of modes up to --fmax. With
-# --count N both compute the lowest N modes (quick runs). Times are wall
+# --count N both compute the lowest N modes; for quick runs prefer a lower
+# --fmax (clonk's Want::First is several times slower than Want::Below).
+# Measured (standard front tube, --fmax 3000, 19 modes, shared 2-core
+# machine): max |diff| 0.42 %, ratio 1.6 wall / 3.8 CPU. Times are wall
 # clock: clonk from mesh read to frequencies (the example binary, release),
 # CalculiX for the whole `ccx` run (deck read, expansion, solve). CPU
 # seconds (user + system) are printed too: on a shared machine they are the
