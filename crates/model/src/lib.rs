@@ -15,6 +15,7 @@
 //! ```
 
 pub mod build;
+pub mod component;
 pub mod diag;
 pub mod gruebler;
 pub mod model;
