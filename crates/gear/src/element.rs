@@ -21,10 +21,12 @@
 //! T_f = −μ |T_gear| tanh(ω/ω_r) on one gear's bearing, with T_gear the
 //! mesh torque on that gear, on the same four markers.
 //!
-//! Gaps: φ is wrapped to (−π, π], so the element serves non-spinning
-//! meshes (the seed-000 rig) and meshes whose angles stay within half a
-//! turn of the reference; a spinning driveline needs unwrapped shaft angles
-//! (the force trait has no accepted-step hook yet). The contact memory
+//! Angles: φ is wrapped to (−π, π]; a toothed mesh (one with a stiffness
+//! curve and a tooth count) takes its deflection x to the nearest tooth pair
+//! ([`GearMesh::base_pitch`]), so a spinning driveline's wrapping shaft
+//! angles leave it unchanged. A lash mesh given by radii has no pitch and
+//! serves meshes whose angles stay within half a turn (the seed-000 rig).
+//! Gaps: the contact memory
 //! (impact speed of the episode) is held at its default, so a restitution
 //! below 1 uses the law's reference impact speed.
 

@@ -181,12 +181,30 @@ impl GearMesh {
         1.0 / (r1 * r1 / inertia[0] + r2 * r2 / inertia[1])
     }
 
+    /// The base pitch p_b = 2π R1 / z1 (m) of a toothed mesh; `None` for a
+    /// lash mesh given by radii, which has no tooth count.
+    pub fn base_pitch(&self) -> Option<f64> {
+        match &self.stiffness {
+            MeshStiffnessModel::Curve(c) if c.pinion_teeth > 0 => {
+                Some(std::f64::consts::TAU * self.radius[0] / f64::from(c.pinion_teeth))
+            }
+            _ => None,
+        }
+    }
+
     /// Evaluates force, torques, their Jacobians, contact state and bearing
     /// wrench. No allocation; `out` is overwritten completely.
     #[inline]
     pub fn evaluate_into(&self, input: &MeshInput, memory: &ContactMemory, out: &mut MeshOutput) {
         let [r1, r2] = self.radius;
-        let x = r1 * input.phi[0] - r2 * input.phi[1];
+        let mut x = r1 * input.phi[0] - r2 * input.phi[1];
+        if let Some(pitch) = self.base_pitch() {
+            // The teeth repeat every base pitch: a turn of either shaft
+            // moves x by z·p_b, so x is taken to the nearest tooth pair.
+            // This keeps the mesh right when the solver's shaft angles wrap
+            // at ±π, as they do on a spinning driveline.
+            x -= pitch * (x / pitch).round();
+        }
         let xd = r1 * input.omega[0] - r2 * input.omega[1];
         let (delta, ddelta_dx) = dead_zone(x, self.half_backlash);
         let (k, dk_dphi1) = self.stiffness.stiffness(input.phi[0]);
