@@ -48,7 +48,11 @@ pub struct ContactLaw {
     /// Coefficient of restitution e of an impact, in (0, 1].
     pub restitution: f64,
     /// Floor on v_i and the value used when no impact has been recorded
-    /// (m/s). Below it impacts dissipate less than `restitution` says.
+    /// (m/s). Below it impacts dissipate less than `restitution` says. In
+    /// sustained contact the Hunt–Crossley term is a viscous damping
+    /// c = χ F / v_i: at the 0.1 m/s default, F = 5 kN and e = 0.8 that is
+    /// 1.9e4 N·s/m, a damping ratio of about 0.09 on the second set
+    /// (k̄ = 328 N/µm) with m_eff = 32 kg.
     pub reference_impact_speed: f64,
     /// Viscous mesh damping c_m (N·s/m), active in sustained contact.
     pub mesh_damping: f64,
@@ -60,7 +64,7 @@ impl Default for ContactLaw {
     fn default() -> Self {
         Self {
             restitution: 0.8,
-            reference_impact_speed: 0.01,
+            reference_impact_speed: 0.1,
             mesh_damping: 0.0,
             damping_ramp: 1e-6,
         }

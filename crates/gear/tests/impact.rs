@@ -36,6 +36,8 @@ struct Impact {
     /// Energy lost over ½ m_eff v0² (1 − e_measured²): 1 if the loss is
     /// exactly that of the relative motion.
     loss_ratio: f64,
+    /// Peak |F| recorded by ContactMemory over v0 sqrt(k m_eff).
+    peak_ratio: f64,
     impacts: u64,
 }
 
@@ -116,6 +118,7 @@ fn impact(e: f64, v0: f64) -> Impact {
         momentum_drift: drift,
         energy_ratio: energy(&y) / e0,
         loss_ratio: (e0 - energy(&y)) / (0.5 * meff * v0 * v0 * (1.0 - (xd / v0).powi(2))),
+        peak_ratio: mem.peak_force / (v0 * (K * meff).sqrt()),
         impacts: mem.impacts,
     }
 }
@@ -137,6 +140,13 @@ fn elastic_impact_lasts_half_a_linear_period() {
     );
     // Two free inertias, e = 1: kinetic energy back to its start.
     assert!((r.energy_ratio - 1.0).abs() < 1e-6);
+    // Peak force of the undamped linear contact k·δ_max = v0 sqrt(k m_eff);
+    // sampled at accepted steps (T_c/4000 apart): 1 − cos(π/4000) < 1e-6.
+    assert!(
+        (r.peak_ratio - 1.0).abs() < 1e-5,
+        "peak ratio {}",
+        r.peak_ratio
+    );
 }
 
 #[test]
