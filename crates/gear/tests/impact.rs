@@ -41,20 +41,29 @@ struct Impact {
     impacts: u64,
 }
 
-fn impact(e: f64, v0: f64) -> Impact {
-    let law = ContactLaw {
+fn law(e: f64) -> ContactLaw {
+    ContactLaw {
         restitution: e,
         reference_impact_speed: 1e-3,
         mesh_damping: 0.0,
         damping_ramp: 1e-6,
-    };
-    let m = GearMesh::lash_by_radii(R, K, LASH, law).unwrap();
+    }
+}
+
+fn impact(e: f64, v0: f64) -> Impact {
+    let m = GearMesh::lash_by_radii(R, K, LASH, law(e)).unwrap();
+    impact_with(&m, K, v0, 0.0)
+}
+
+/// Two free inertias J on mesh `m` (mean stiffness `k`), the wheel turning
+/// at `omega2` and the pinion faster so that they close at v0, starting in
+/// the middle of the lash.
+fn impact_with(m: &GearMesh, k: f64, v0: f64, omega2: f64) -> Impact {
+    let [r1, r2] = m.radius;
     let meff = m.effective_mass(J);
-    let tc = std::f64::consts::PI * (meff / K).sqrt();
+    let tc = std::f64::consts::PI * (meff / k).sqrt();
     let h = tc / 4000.0;
-    // Start in the middle of the lash, closing at v0 on the drive side:
-    // pinion turns at v0/R1, wheel at rest.
-    let mut y = [0.0, 0.0, v0 / R[0], 0.0]; // φ1, φ2, ω1, ω2
+    let mut y = [0.0, 0.0, (v0 + r2 * omega2) / r1, omega2]; // φ1, φ2, ω1, ω2
     let mut mem = ContactMemory::default();
     let mut out = MeshOutput::default();
     let rhs = |s: &[f64; 4], mem: &ContactMemory, out: &mut MeshOutput| -> [f64; 4] {
@@ -68,7 +77,7 @@ fn impact(e: f64, v0: f64) -> Impact {
         );
         [s[2], s[3], out.torque[0] / J[0], out.torque[1] / J[1]]
     };
-    let momentum = |s: &[f64; 4]| J[0] * s[2] / R[0] + J[1] * s[3] / R[1];
+    let momentum = |s: &[f64; 4]| J[0] * s[2] / r1 + J[1] * s[3] / r2;
     let p0 = momentum(&y);
     let energy = |s: &[f64; 4]| 0.5 * (J[0] * s[2] * s[2] + J[1] * s[3] * s[3]);
     let e0 = energy(&y);
@@ -110,7 +119,7 @@ fn impact(e: f64, v0: f64) -> Impact {
         }
     }
     // After the impact: relative speed ẋ = R1 ω1 − R2 ω2.
-    let xd = R[0] * y[2] - R[1] * y[3];
+    let xd = r1 * y[2] - r2 * y[3];
     Impact {
         restitution: -xd / v0,
         duration: t_out - t_in,
@@ -118,7 +127,7 @@ fn impact(e: f64, v0: f64) -> Impact {
         momentum_drift: drift,
         energy_ratio: energy(&y) / e0,
         loss_ratio: (e0 - energy(&y)) / (0.5 * meff * v0 * v0 * (1.0 - (xd / v0).powi(2))),
-        peak_ratio: mem.peak_force / (v0 * (K * meff).sqrt()),
+        peak_ratio: mem.peak_force / (v0 * (k * meff).sqrt()),
         impacts: mem.impacts,
     }
 }
@@ -185,5 +194,50 @@ fn rebound_has_the_set_restitution() {
             "e = {e}, v0 = {v0}: measured e = {:.5}, T/T_c = {ratio:.5}",
             r.restitution
         );
+    }
+}
+
+#[test]
+fn rebound_with_contact_line_stiffness_at_speed() {
+    // The fourth set with k(θ1) from its contact lines (L varies −2.2 %
+    // … +4.4 % about L̄) while the gears turn at 2000 min⁻¹ of the wheel
+    // (mesh period 1.3 ms against a 1.1 ms contact): χ is calibrated for
+    // constant k, so the rebound is only approximately e. The stiffness
+    // change during the impact, a few percent, alters the stored energy by
+    // about as much; bound: within 3 % of e (measured: 0.8135, 0.7920,
+    // 0.5938, i.e. ≤ 1.7 %). Duration within 4 % of π·sqrt(m_eff/k̄): the
+    // Hunt–Crossley lengthening (≤ 2.5 % at e = 0.6, see the header) plus
+    // the stiffness offset from k̄ at the contact phase. Reference as
+    // above: the definition of e and the linear contact time.
+    use clonk_gear::canonical::seed001_fourth;
+    use clonk_gear::{HelixHand, MeshStiffness, StiffnessVariation};
+    let s = MeshStiffness::compute(&seed001_fourth()).unwrap();
+    let omega2 = 2000.0 * std::f64::consts::TAU / 60.0;
+    for (e, phase) in [(0.8, 0.0), (0.8, 0.4), (0.6, 0.7)] {
+        let m = GearMesh::from_iso(
+            &s,
+            23,
+            StiffnessVariation::ContactLines,
+            phase,
+            HelixHand::Right,
+            law(e),
+        )
+        .unwrap();
+        let r = impact_with(&m, s.k_mean, 0.3, omega2);
+        eprintln!(
+            "contact lines, e = {e}, u0 = {phase}: measured e = {:.5}, T/T_c = {:.5}",
+            r.restitution,
+            r.duration / r.contact_time_scale
+        );
+        assert_eq!(r.impacts, 1);
+        assert!(
+            (r.restitution - e).abs() <= 0.03 * e,
+            "e {e}: measured {}",
+            r.restitution
+        );
+        assert!(
+            (r.duration / r.contact_time_scale - 1.0).abs() <= 0.03 + 0.05 * (0.8 - e).max(0.0)
+        );
+        assert!(r.momentum_drift < 1e-12);
     }
 }
