@@ -21,7 +21,6 @@ fn bench(c: &mut Criterion) {
     };
     let mesh = GearMesh::from_iso(
         &s,
-        23,
         StiffnessVariation::ContactLines,
         0.21,
         HelixHand::Right,

@@ -4,9 +4,7 @@
 //! `cargo run -p clonk-gear --example gear_report`
 
 use clonk_gear::canonical::seed001_fourth;
-use clonk_gear::{
-    write_stiffness_csv, GearReport, MeshStiffness, StiffnessCurve, StiffnessVariation,
-};
+use clonk_gear::{write_stiffness_csv, GearReport, MeshStiffness, StiffnessVariation};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let g = seed001_fourth();
@@ -15,13 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{}",
         serde_json::to_string_pretty(&GearReport::from_stiffness(&iso))?
     );
-    let curve = StiffnessCurve {
-        lines: iso.lines,
-        k_mean: iso.k_mean,
-        pinion_teeth: g.teeth[0],
-        phase: 0.0,
-        variation: StiffnessVariation::ContactLines,
-    };
+    let curve = iso.curve(StiffnessVariation::ContactLines, 0.0);
     write_stiffness_csv(&curve, 16, std::io::stdout().lock())?;
     Ok(())
 }

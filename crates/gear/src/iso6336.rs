@@ -2,7 +2,7 @@
 //! c_γβ, and the contact geometry they need (transverse and overlap
 //! contact ratios).
 
-use crate::contact_lines::ContactLines;
+use crate::contact_lines::{ContactLines, StiffnessCurve, StiffnessVariation};
 use crate::error::{require, GearError};
 use crate::geometry::GearPairGeometry;
 
@@ -26,6 +26,8 @@ pub const ISO_STIFFNESS_UNIT: f64 = 1e9;
 /// width per m deflection; 1 N/(mm·µm) = 1e9 N/m²; q′ in m²/N).
 #[derive(Clone, Debug, PartialEq)]
 pub struct MeshStiffness {
+    /// Numbers of teeth z1, z2.
+    pub teeth: [u32; 2],
     /// Transverse pressure angle α_t (rad).
     pub alpha_t: f64,
     /// Working transverse pressure angle α_wt (rad).
@@ -240,6 +242,7 @@ impl MeshStiffness {
         let dw = [2.0 * aw * z1 / (z1 + z2), 2.0 * aw * z2 / (z1 + z2)];
         let lines = ContactLines::new(eps_alpha, eps_beta, b, beta_b.cos(), p_x);
         Ok(Self {
+            teeth: g.teeth,
             alpha_t,
             alpha_wt,
             beta_b,
@@ -273,6 +276,18 @@ impl MeshStiffness {
             backlash_transverse: g.backlash / beta_b.cos(),
             lines,
         })
+    }
+
+    /// The stiffness curve k(θ1) of this pair with mean c_γα b, mesh
+    /// phase `phase` (mesh periods) at θ1 = 0.
+    pub fn curve(&self, variation: StiffnessVariation, phase: f64) -> StiffnessCurve {
+        StiffnessCurve {
+            lines: self.lines,
+            k_mean: self.k_mean,
+            pinion_teeth: self.teeth[0],
+            phase,
+            variation,
+        }
     }
 
     /// Base radii r_b1, r_b2 (m): the lever arms of the transverse

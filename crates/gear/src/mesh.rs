@@ -94,19 +94,12 @@ impl GearMesh {
     /// `roll_phase` is the mesh phase u0 at φ1 = 0 (mesh periods).
     pub fn from_iso(
         iso: &MeshStiffness,
-        pinion_teeth: u32,
         variation: StiffnessVariation,
         roll_phase: f64,
         hand: HelixHand,
         law: ContactLaw,
     ) -> Result<Self, GearError> {
-        let curve = StiffnessCurve {
-            lines: iso.lines,
-            k_mean: iso.k_mean,
-            pinion_teeth,
-            phase: roll_phase,
-            variation,
-        };
+        let curve = iso.curve(variation, roll_phase);
         let spatial = SpatialMesh::parallel_helical(
             [0.0; 3],
             [0.0, 0.0, 1.0],

@@ -216,7 +216,6 @@ fn rebound_with_contact_line_stiffness_at_speed() {
     for (e, phase) in [(0.8, 0.0), (0.8, 0.4), (0.6, 0.7)] {
         let m = GearMesh::from_iso(
             &s,
-            23,
             StiffnessVariation::ContactLines,
             phase,
             HelixHand::Right,

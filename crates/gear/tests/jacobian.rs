@@ -27,7 +27,6 @@ fn mesh() -> GearMesh {
     };
     GearMesh::from_iso(
         &s,
-        23,
         StiffnessVariation::ContactLines,
         0.21,
         HelixHand::Right,

@@ -108,7 +108,6 @@ fn kernel_bearing_forces_match_its_torques() {
     let s = MeshStiffness::compute(&seed001_second()).unwrap();
     let m = GearMesh::from_iso(
         &s,
-        23,
         StiffnessVariation::Mean,
         0.0,
         HelixHand::Right,

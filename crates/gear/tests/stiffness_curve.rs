@@ -14,13 +14,8 @@ use common::assert_rel;
 
 fn curve(g: &GearPairGeometry) -> (MeshStiffness, StiffnessCurve) {
     let s = MeshStiffness::compute(g).unwrap();
-    let c = StiffnessCurve {
-        lines: s.lines,
-        k_mean: s.k_mean,
-        pinion_teeth: g.teeth[0],
-        phase: 0.137,
-        variation: StiffnessVariation::ContactLines,
-    };
+    let c = s.curve(StiffnessVariation::ContactLines, 0.137);
+    assert_eq!(c.pinion_teeth, g.teeth[0]);
     (s, c)
 }
 
@@ -186,4 +181,37 @@ fn csv_curve_round_trips() {
         assert_rel("csv k", f[3], c.stiffness(f[0]).0, 1e-9);
         assert_rel("csv L", f[2], c.lines.length(c.phase_at(f[0])) * 1e3, 1e-9);
     }
+}
+
+#[test]
+fn spur_pair_alternates_between_whole_pairs() {
+    // A spur pair (β = 0, ε_β = 0): each tooth pair carries a line of the
+    // full face width b while in contact, so L steps between ⌊ε_α⌋ b and
+    // ⌈ε_α⌉ b and spends the fraction frac(ε_α) of a period at the upper
+    // value (mean ε_α b). Exact: tolerance 1e-12 relative on L, sampling
+    // 1/N on the fraction (N = 10000, so 2e-4).
+    let g = GearPairGeometry {
+        helix_angle: 0.0,
+        centre_distance: None,
+        ..seed001_second()
+    };
+    let (s, c) = curve(&g);
+    assert_eq!(s.eps_beta, 0.0);
+    let b = g.face_width;
+    let samples = c.samples(10000);
+    let hi = samples.iter().filter(|x| x.line_length > 1.5 * b).count() as f64 / 1e4;
+    for x in &samples {
+        let l = x.line_length;
+        assert!(
+            (l - b).abs() <= 1e-12 * b || (l - 2.0 * b).abs() <= 1e-12 * b,
+            "spur L = {l}"
+        );
+    }
+    assert!(
+        (hi - (s.eps_alpha - 1.0)).abs() <= 2e-4,
+        "{hi} vs {}",
+        s.eps_alpha - 1.0
+    );
+    assert_rel("spur L_min", s.lines.min_closed_form(), b, 1e-12);
+    assert_rel("spur L_max", s.lines.max_closed_form(), 2.0 * b, 1e-12);
 }
