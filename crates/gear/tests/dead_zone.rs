@@ -39,6 +39,8 @@ fn damped_law() -> ContactLaw {
 
 #[test]
 fn zero_force_anywhere_inside_the_backlash() {
+    // Seed 001 §3.2: h(x) = 0 for |x| < b, so F = k h = 0 at any speed
+    // (seed 000 eq. 4: k = 0 inside the lash). Asserted exactly (== 0 N).
     let b = 0.5 * LASH;
     for law in [ContactLaw::default(), damped_law()] {
         let m = mesh(law);
@@ -84,6 +86,8 @@ fn quasi_static_force_is_seed000_offset_form() {
 
 #[test]
 fn continuous_at_the_edges_at_any_closing_speed() {
+    // Reference: the law's own bound (header) — both damping terms are
+    // proportional to p or p², so F → 0 as p → 0 at any ṗ (N).
     let b = 0.5 * LASH;
     for law in [ContactLaw::default(), damped_law()] {
         let m = mesh(law);
@@ -111,6 +115,7 @@ fn continuous_at_the_edges_at_any_closing_speed() {
 
 #[test]
 fn never_pulls() {
+    // Reference: iso6336.md §5, clip F ≥ 0 (no adhesion). Exactly 0 N.
     // Fast separation: Hunt–Crossley's (1 + χ ṗ/v_i) goes negative, the
     // force is clipped to zero (no adhesion, iso6336.md §5).
     let b = 0.5 * LASH;

@@ -134,6 +134,8 @@ fn impact_with(m: &GearMesh, k: f64, v0: f64, omega2: f64) -> Impact {
 
 #[test]
 fn elastic_impact_lasts_half_a_linear_period() {
+    // Linear oscillator, half period π·sqrt(m_eff/k), rebound −v0, peak
+    // force v0·sqrt(k m_eff) (file header), e = 1.
     let r = impact(1.0, 0.2);
     assert_eq!(r.impacts, 1);
     // e = 1: rebound −v0 to the integration error (1e-6).
@@ -160,6 +162,9 @@ fn elastic_impact_lasts_half_a_linear_period() {
 
 #[test]
 fn rebound_has_the_set_restitution() {
+    // Definition of e (rebound e·v0) within 2 % (the brief's tolerance;
+    // measured 1e-5), duration within the Hunt–Crossley lengthening of the
+    // header (0.47 % at e = 0.8, 4.6 % at e = 0.5), loss ½ m_eff v0² (1 − e²).
     for (e, v0, dur_tol) in [
         (0.8, 0.2, 0.01),
         (0.8, 1.5, 0.01),

@@ -18,6 +18,7 @@ fn iso() -> MeshStiffness {
 
 #[test]
 fn virtual_teeth_and_single_stiffness() {
+    // ISO/TR 6336-30 Ex. 1 (iso6336.md §3 table): z_n, c′_th, c′, C_B.
     let s = iso();
     // z_n to 5 significant digits: half a unit in the last digit.
     assert_rel("z_n1", s.z_n[0], 18.905, 0.0005 / 18.905);
@@ -33,6 +34,7 @@ fn virtual_teeth_and_single_stiffness() {
 
 #[test]
 fn contact_ratios_and_mesh_stiffness() {
+    // ISO/TR 6336-30 Ex. 1 (iso6336.md §3): ε_α (nominal tips), ε_β, c_γα, c_γβ.
     let s = iso();
     assert_rel(
         "eps_alpha (nominal tips)",
@@ -57,6 +59,7 @@ fn contact_ratios_and_mesh_stiffness() {
 
 #[test]
 fn derived_geometry() {
+    // ISO/TR 6336-30 Ex. 1 derived geometry row (iso6336.md §3), degrees and mm.
     let s = iso();
     assert_rel(
         "alpha_t",

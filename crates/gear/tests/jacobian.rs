@@ -62,6 +62,7 @@ fn distance_to_kink(m: &GearMesh, phi1: f64) -> f64 {
 
 #[test]
 fn jacobians_match_central_differences() {
+    // Central differences of the kernel torques, 1e-5 of the block (header).
     let m = mesh();
     let mem = ContactMemory {
         impact_speed: 0.15,

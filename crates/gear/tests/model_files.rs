@@ -52,6 +52,7 @@ fn models_dir() -> std::path::PathBuf {
 
 #[test]
 fn model_files_reproduce_the_reference_table() {
+    // iso6336.md §4 table and seed 001 Table 3 backlash (file header), 1e-3.
     // (file, backlash µm, ε_α, ε_β, c′, c_γα, k̄ N/µm, j_bt µm)
     for (file, jbn, ea, eb, cp, cg, k, jbt) in [
         (
@@ -102,6 +103,8 @@ fn model_files_reproduce_the_reference_table() {
 
 #[test]
 fn every_number_has_provenance() {
+    // Reference: the driveline data sheet's rule (every number in models/
+    // says where it came from) and DESIGN.md's 13 [gear_pair] keys.
     for file in ["gear_fourth.toml", "gear_second.toml"] {
         let text = std::fs::read_to_string(models_dir().join(file)).unwrap();
         let lines: Vec<&str> = text.lines().collect();

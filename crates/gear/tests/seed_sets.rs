@@ -53,6 +53,7 @@ fn half_unit(v: f64, decimals: i32) -> f64 {
 
 #[test]
 fn proposed_sets_match_the_reference_table() {
+    // iso6336.md §4 table, half a unit of the last printed digit (header).
     for r in rows() {
         let zero_backlash = GearPairGeometry {
             centre_distance: None,

@@ -20,6 +20,8 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 #[test]
 fn helical_forces_follow_gear_statics() {
+    // Textbook helical gear forces F_t, F_r = F_t tan α_wt, F_a = F_t tan β_w
+    // (file header), seed-001 second set, both hands and flanks; 1e-12.
     let g = seed001_second();
     let s = MeshStiffness::compute(&g).unwrap();
     // A tilted frame, to exercise the general geometry.
