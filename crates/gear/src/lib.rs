@@ -52,6 +52,6 @@ pub use geometry::GearPairGeometry;
 pub use iso6336::{
     inverse_involute, involute, MeshStiffness, C_M, E_STEEL_ISO, ISO_STIFFNESS_UNIT, Q_COEFFICIENTS,
 };
-pub use mesh::{GearMesh, MeshInput, MeshOutput, MeshStiffnessModel};
+pub use mesh::{GearMesh, LineForce, MeshInput, MeshOutput, MeshStiffnessModel};
 pub use report::{write_stiffness_csv, GearReport};
 pub use spatial::{FlankAction, HelixHand, MeshWrench, SpatialMesh, Vec3};

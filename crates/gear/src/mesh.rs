@@ -67,6 +67,28 @@ pub struct MeshOutput {
     pub wrench: MeshWrench,
 }
 
+/// The scalar contact force on the line of action and its partial
+/// derivatives.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LineForce {
+    /// F (N), > 0 on the drive flank.
+    pub force: f64,
+    /// ∂F/∂x (N/m).
+    pub dforce_dx: f64,
+    /// ∂F/∂ẋ (N·s/m).
+    pub dforce_dx_rate: f64,
+    /// ∂F/∂θ1 through k(θ1) (N/rad).
+    pub dforce_dphi1: f64,
+    /// Penetration p (m).
+    pub penetration: f64,
+    /// ṗ (m/s).
+    pub penetration_rate: f64,
+    /// k(θ1) (N/m).
+    pub stiffness: f64,
+    /// Which flank carries load.
+    pub state: ContactState,
+}
+
 /// One gear mesh: radii, backlash, stiffness, contact law, and the spatial
 /// line-of-action geometry for bearing forces.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -174,15 +196,14 @@ impl GearMesh {
         1.0 / (r1 * r1 / inertia[0] + r2 * r2 / inertia[1])
     }
 
-    /// Evaluates force, torques, their Jacobians, contact state and bearing
-    /// wrench. No allocation; `out` is overwritten completely.
+    /// The line-of-action force alone, for a 3-D solver that computes the
+    /// relative displacement x and its rate ẋ on the line of action from its
+    /// own kinematics (m, m/s); `phi1` is the pinion roll angle that sets
+    /// k(θ1) (rad). No allocation.
     #[inline]
-    pub fn evaluate_into(&self, input: &MeshInput, memory: &ContactMemory, out: &mut MeshOutput) {
-        let [r1, r2] = self.radius;
-        let x = r1 * input.phi[0] - r2 * input.phi[1];
-        let xd = r1 * input.omega[0] - r2 * input.omega[1];
+    pub fn line_force(&self, x: f64, x_rate: f64, phi1: f64, memory: &ContactMemory) -> LineForce {
         let (delta, ddelta_dx) = dead_zone(x, self.half_backlash);
-        let (k, dk_dphi1) = self.stiffness.stiffness(input.phi[0]);
+        let (k, dk_dphi1) = self.stiffness.stiffness(phi1);
         let sign = if delta > 0.0 {
             1.0
         } else if delta < 0.0 {
@@ -191,7 +212,7 @@ impl GearMesh {
             0.0
         };
         let p = sign * delta;
-        let pd = sign * xd * ddelta_dx;
+        let pd = sign * x_rate * ddelta_dx;
 
         let law = &self.law;
         let vi = memory.impact_speed.max(law.reference_impact_speed);
@@ -222,9 +243,29 @@ impl GearMesh {
         } else {
             (0.0, ContactState::Lash, 0.0, 0.0, 0.0)
         };
+        LineForce {
+            force,
+            dforce_dx: df_dx,
+            dforce_dx_rate: df_dxd,
+            dforce_dphi1: df_dk * dk_dphi1,
+            penetration: p,
+            penetration_rate: pd,
+            stiffness: k,
+            state,
+        }
+    }
 
-        let df_dphi = [df_dx * r1 + df_dk * dk_dphi1, -df_dx * r2];
-        let df_domega = [df_dxd * r1, -df_dxd * r2];
+    /// Evaluates force, torques, their Jacobians, contact state and bearing
+    /// wrench. No allocation; `out` is overwritten completely.
+    #[inline]
+    pub fn evaluate_into(&self, input: &MeshInput, memory: &ContactMemory, out: &mut MeshOutput) {
+        let [r1, r2] = self.radius;
+        let x = r1 * input.phi[0] - r2 * input.phi[1];
+        let xd = r1 * input.omega[0] - r2 * input.omega[1];
+        let lf = self.line_force(x, xd, input.phi[0], memory);
+        let force = lf.force;
+        let df_dphi = [lf.dforce_dx * r1 + lf.dforce_dphi1, -lf.dforce_dx * r2];
+        let df_domega = [lf.dforce_dx_rate * r1, -lf.dforce_dx_rate * r2];
         out.force = force;
         out.torque = [-r1 * force, r2 * force];
         out.dtorque_dphi = [
@@ -237,11 +278,11 @@ impl GearMesh {
         ];
         out.x = x;
         out.x_rate = xd;
-        out.penetration = p;
-        out.penetration_rate = pd;
+        out.penetration = lf.penetration;
+        out.penetration_rate = lf.penetration_rate;
         out.lash_margin = x.abs() - self.half_backlash;
-        out.stiffness = k;
-        out.state = state;
+        out.stiffness = lf.stiffness;
+        out.state = lf.state;
         self.spatial.wrench_into(force, &mut out.wrench);
     }
 }

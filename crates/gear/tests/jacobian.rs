@@ -148,3 +148,40 @@ fn jacobians_match_central_differences() {
     assert_eq!(checked, 40);
     assert!(varying >= 3, "only {varying} states exercise dk/dphi1");
 }
+
+#[test]
+fn line_force_partials_match_central_differences() {
+    // Central differences of GearMesh::line_force (the 3-D entry point)
+    // in x (step 1e-11 m against penetrations ≥ 2.5 µm), ẋ (1e-6 m/s) and
+    // θ1 (1e-9 rad), at the same states as above; tolerance 1e-5 relative
+    // to |∂F| plus 1000 × the rounding estimate ε·|F|/h of the difference
+    // (so a zero partial, e.g. ∂F/∂θ1 where L is flat, is checked too).
+    let m = mesh();
+    let mem = ContactMemory {
+        impact_speed: 0.15,
+        ..ContactMemory::default()
+    };
+    let b = m.half_backlash;
+    for &(phi1, pen, pen_rate, side) in &[
+        (0.0464, 3e-6, 0.05, 1.0),
+        (0.2295, 12e-6, -0.02, 1.0),
+        (0.0519, 2.5e-6, -0.01, -1.0),
+        (0.1339, 20e-6, 0.1, -1.0),
+    ] {
+        let x = side * (b + pen);
+        let xd = side * pen_rate;
+        let lf = m.line_force(x, xd, phi1, &mem);
+        let f = |x: f64, xd: f64, t: f64| [m.line_force(x, xd, t, &mem).force];
+        let fx = central_difference(|v| f(v, xd, phi1), x, 1e-11)[0];
+        let fxd = central_difference(|v| f(x, v, phi1), xd, 1e-6)[0];
+        let ft = central_difference(|v| f(x, xd, v), phi1, 1e-9)[0];
+        for (name, a, d, h) in [
+            ("dF/dx", lf.dforce_dx, fx, 1e-11),
+            ("dF/dxdot", lf.dforce_dx_rate, fxd, 1e-6),
+            ("dF/dphi1", lf.dforce_dphi1, ft, 1e-9),
+        ] {
+            let tol = 1e-5 * a.abs() + 1e3 * f64::EPSILON * lf.force.abs() / h;
+            assert!((a - d).abs() <= tol, "{name} at phi1={phi1}: {a} vs FD {d}");
+        }
+    }
+}
