@@ -28,10 +28,11 @@ pub enum GearError {
     /// calibration (it must lie in (0, 1]).
     #[error("contact law: coefficient of restitution e = {restitution} must lie in (0, 1]")]
     Restitution { restitution: f64 },
-    /// Writing the stiffness curve failed.
-    #[error("writing the stiffness curve failed at sample {sample}: {source}")]
+    /// Writing the stiffness curve failed at `line` of the CSV (1-based;
+    /// line 1 is the header).
+    #[error("writing the stiffness curve failed at CSV line {line}: {source}")]
     Io {
-        sample: usize,
+        line: usize,
         #[source]
         source: std::io::Error,
     },

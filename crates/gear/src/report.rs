@@ -75,12 +75,12 @@ pub fn write_stiffness_csv<W: Write>(
     samples: usize,
     mut writer: W,
 ) -> Result<(), GearError> {
-    let io = |sample| move |source| GearError::Io { sample, source };
+    let io = |line| move |source| GearError::Io { line, source };
     writeln!(
         writer,
         "roll_angle_rad,phase,line_length_mm,stiffness_N_per_m"
     )
-    .map_err(io(0))?;
+    .map_err(io(1))?;
     let period = curve.mesh_period();
     for i in 0..samples {
         let theta = period * i as f64 / samples as f64;
@@ -99,8 +99,8 @@ pub fn write_stiffness_csv<W: Write>(
             s.line_length * 1e3,
             s.stiffness
         )
-        .map_err(io(i))?;
+        .map_err(io(i + 2))?;
     }
-    writer.flush().map_err(io(samples))?;
+    writer.flush().map_err(io(samples + 1))?;
     Ok(())
 }

@@ -215,3 +215,42 @@ fn spur_pair_alternates_between_whole_pairs() {
     assert_rel("spur L_min", s.lines.min_closed_form(), b, 1e-12);
     assert_rel("spur L_max", s.lines.max_closed_form(), 2.0 * b, 1e-12);
 }
+
+#[test]
+fn csv_write_failure_names_the_sample() {
+    // Reference: the error contract of write_stiffness_csv (GearError::Io
+    // carries the 1-based CSV line that failed) against the byte layout of
+    // a successful write: a writer that takes 200 bytes fails on the first
+    // line that does not fit completely.
+    struct Short(usize);
+    impl std::io::Write for Short {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            if self.0 < b.len() {
+                return Err(std::io::Error::other("disk full"));
+            }
+            self.0 -= b.len();
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let (_, c) = curve(&seed001_second());
+    let mut full = Vec::new();
+    write_stiffness_csv(&c, 32, &mut full).unwrap();
+    let text = String::from_utf8(full).unwrap();
+    let mut used = 0;
+    let mut expected = 0;
+    for (n, l) in text.lines().enumerate() {
+        used += l.len() + 1;
+        if used > 200 {
+            expected = n + 1;
+            break;
+        }
+    }
+    assert!(expected > 1);
+    match write_stiffness_csv(&c, 32, Short(200)) {
+        Err(clonk_gear::GearError::Io { line, .. }) => assert_eq!(line, expected),
+        other => panic!("expected an Io error, got {other:?}"),
+    }
+}
