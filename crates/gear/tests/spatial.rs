@@ -20,6 +20,8 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 #[test]
 fn helical_forces_follow_gear_statics() {
+    // Textbook helical gear forces F_t, F_r = F_t tan α_wt, F_a = F_t tan β_w
+    // (file header), seed-001 second set, both hands and flanks; 1e-12.
     let g = seed001_second();
     let s = MeshStiffness::compute(&g).unwrap();
     // A tilted frame, to exercise the general geometry.
@@ -108,7 +110,6 @@ fn kernel_bearing_forces_match_its_torques() {
     let s = MeshStiffness::compute(&seed001_second()).unwrap();
     let m = GearMesh::from_iso(
         &s,
-        23,
         StiffnessVariation::Mean,
         0.0,
         HelixHand::Right,

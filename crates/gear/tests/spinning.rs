@@ -34,7 +34,6 @@ fn full_turns_and_tooth_pitches_leave_the_mesh_unchanged() {
     };
     let m = GearMesh::from_iso(
         &s,
-        23,
         StiffnessVariation::ContactLines,
         0.21,
         HelixHand::Right,

@@ -14,13 +14,8 @@ use common::assert_rel;
 
 fn curve(g: &GearPairGeometry) -> (MeshStiffness, StiffnessCurve) {
     let s = MeshStiffness::compute(g).unwrap();
-    let c = StiffnessCurve {
-        lines: s.lines,
-        k_mean: s.k_mean,
-        pinion_teeth: g.teeth[0],
-        phase: 0.137,
-        variation: StiffnessVariation::ContactLines,
-    };
+    let c = s.curve(StiffnessVariation::ContactLines, 0.137);
+    assert_eq!(c.pinion_teeth, g.teeth[0]);
     (s, c)
 }
 
@@ -185,5 +180,77 @@ fn csv_curve_round_trips() {
         let f: Vec<f64> = row.split(',').map(|v| v.parse().unwrap()).collect();
         assert_rel("csv k", f[3], c.stiffness(f[0]).0, 1e-9);
         assert_rel("csv L", f[2], c.lines.length(c.phase_at(f[0])) * 1e3, 1e-9);
+    }
+}
+
+#[test]
+fn spur_pair_alternates_between_whole_pairs() {
+    // A spur pair (β = 0, ε_β = 0): each tooth pair carries a line of the
+    // full face width b while in contact, so L steps between ⌊ε_α⌋ b and
+    // ⌈ε_α⌉ b and spends the fraction frac(ε_α) of a period at the upper
+    // value (mean ε_α b). Exact: tolerance 1e-12 relative on L, sampling
+    // 1/N on the fraction (N = 10000, so 2e-4).
+    let g = GearPairGeometry {
+        helix_angle: 0.0,
+        centre_distance: None,
+        ..seed001_second()
+    };
+    let (s, c) = curve(&g);
+    assert_eq!(s.eps_beta, 0.0);
+    let b = g.face_width;
+    let samples = c.samples(10000);
+    let hi = samples.iter().filter(|x| x.line_length > 1.5 * b).count() as f64 / 1e4;
+    for x in &samples {
+        let l = x.line_length;
+        assert!(
+            (l - b).abs() <= 1e-12 * b || (l - 2.0 * b).abs() <= 1e-12 * b,
+            "spur L = {l}"
+        );
+    }
+    assert!(
+        (hi - (s.eps_alpha - 1.0)).abs() <= 2e-4,
+        "{hi} vs {}",
+        s.eps_alpha - 1.0
+    );
+    assert_rel("spur L_min", s.lines.min_closed_form(), b, 1e-12);
+    assert_rel("spur L_max", s.lines.max_closed_form(), 2.0 * b, 1e-12);
+}
+
+#[test]
+fn csv_write_failure_names_the_sample() {
+    // Reference: the error contract of write_stiffness_csv (GearError::Io
+    // carries the 1-based CSV line that failed) against the byte layout of
+    // a successful write: a writer that takes 200 bytes fails on the first
+    // line that does not fit completely.
+    struct Short(usize);
+    impl std::io::Write for Short {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            if self.0 < b.len() {
+                return Err(std::io::Error::other("disk full"));
+            }
+            self.0 -= b.len();
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let (_, c) = curve(&seed001_second());
+    let mut full = Vec::new();
+    write_stiffness_csv(&c, 32, &mut full).unwrap();
+    let text = String::from_utf8(full).unwrap();
+    let mut used = 0;
+    let mut expected = 0;
+    for (n, l) in text.lines().enumerate() {
+        used += l.len() + 1;
+        if used > 200 {
+            expected = n + 1;
+            break;
+        }
+    }
+    assert!(expected > 1);
+    match write_stiffness_csv(&c, 32, Short(200)) {
+        Err(clonk_gear::GearError::Io { line, .. }) => assert_eq!(line, expected),
+        other => panic!("expected an Io error, got {other:?}"),
     }
 }

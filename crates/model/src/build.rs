@@ -969,7 +969,7 @@ fn gear_mesh(g: &GearPair) -> Result<GearMesh, BuildError> {
     } else {
         StiffnessVariation::Mean
     };
-    GearMesh::from_iso(&iso, teeth[0], variation, 0.0, Default::default(), law).map_err(gear)
+    GearMesh::from_iso(&iso, variation, 0.0, Default::default(), law).map_err(gear)
 }
 
 fn quantity_name(q: SensorQuantity) -> (&'static str, &'static str) {
