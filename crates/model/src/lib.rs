@@ -19,6 +19,7 @@ pub mod component;
 pub mod diag;
 pub mod gruebler;
 pub mod model;
+pub mod params;
 pub mod quantity;
 pub mod run;
 pub mod spec;
