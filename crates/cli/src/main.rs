@@ -14,6 +14,7 @@ mod modes;
 mod reduce;
 mod simulate;
 mod spectra;
+mod sweep;
 mod units;
 
 #[derive(Parser)]
@@ -120,6 +121,14 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Parameter sweep of a load case (`clonk sweep MODEL --case NAME --over
+    /// PATH=values --metric M --out FILE.h5`), or `clonk sweep merge FILES --out FILE.h5`.
+    #[command(disable_help_flag = true)]
+    Sweep {
+        /// Arguments (see `clonk sweep --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
 }
 
 #[derive(Subcommand)]
@@ -220,6 +229,7 @@ fn main() -> ExitCode {
         }),
         Command::Simulate { model, case, out } => simulate::run(&model, &case, &out),
         Command::Eigen { model, case, json } => simulate::eigen(&model, case.as_deref(), json),
+        Command::Sweep { args } => sweep::main(&args),
     };
     match outcome {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
