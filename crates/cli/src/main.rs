@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod check;
+mod fit;
 mod gear;
 mod io;
 mod mesh;
@@ -121,6 +122,24 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Fit model parameters to modal targets (`clonk eigen`'s linearisation)
+    /// and write the updated model file.
+    Fit {
+        /// The model file (TOML).
+        model: PathBuf,
+        /// The load case whose initial state to linearise about.
+        #[arg(long)]
+        case: String,
+        /// The targets file (TOML, `[target]` with `[[target.mode]]`).
+        #[arg(long)]
+        targets: PathBuf,
+        /// A fitted parameter: `PATH=init[:positive|:LO..HI|:>LO|:<HI]` (SI).
+        #[arg(long = "param", required = true, allow_hyphen_values = true)]
+        params: Vec<String>,
+        /// The updated model file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Parameter sweep of a load case (`clonk sweep MODEL --case NAME --over
     /// PATH=values --metric M --out FILE.h5`), or `clonk sweep merge FILES --out FILE.h5`.
     #[command(disable_help_flag = true)]
@@ -230,6 +249,19 @@ fn main() -> ExitCode {
         Command::Simulate { model, case, out } => simulate::run(&model, &case, &out),
         Command::Eigen { model, case, json } => simulate::eigen(&model, case.as_deref(), json),
         Command::Sweep { args } => sweep::main(&args),
+        Command::Fit {
+            model,
+            case,
+            targets,
+            params,
+            out,
+        } => fit::run(&fit::FitArgs {
+            model: &model,
+            case: &case,
+            targets: &targets,
+            params: &params,
+            out: &out,
+        }),
     };
     match outcome {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
