@@ -1,0 +1,65 @@
+//! `clonk fit` recovers a perturbed stiffness of the seed-000 rig.
+//!
+//! Reference: models/clunk_rig_case1.toml holds k23 = 21088.2 N m/rad,
+//! identified from seed 000 Table 3 (Gurm et al., SAE 2007-01-2233) by
+//! crates/model/examples/rig_identify.rs. Perturbing k23 by +20 % and
+//! fitting it alone to the Table 3 targets (models/targets/rig_table3.toml:
+//! frequencies, damping ratios, shape magnitudes) must return it within
+//! 1 % (issue 7 item 2), and the updated file must keep every other line.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+#[test]
+fn recovers_driveshaft_stiffness_from_table3() {
+    let repo = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let base = std::fs::read_to_string(repo.join("models/clunk_rig_case1.toml")).unwrap();
+    let k23 = 21088.2;
+    let old = "stiffness = { value = \"21088.2 N m/rad\"";
+    assert_eq!(base.matches(old).count(), 1);
+    let perturbed = base.replace(old, "stiffness = { value = \"25305.84 N m/rad\"");
+    let dir = std::env::temp_dir().join(format!("clonk_fit_test_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The rig file names no other files, so it can live in the temp dir.
+    let model = dir.join("perturbed.toml");
+    std::fs::write(&model, &perturbed).unwrap();
+    let out = dir.join("updated.toml");
+    let o = Command::new(env!("CARGO_BIN_EXE_clonk"))
+        .current_dir(&repo)
+        .arg("fit")
+        .arg(&model)
+        .args([
+            "--case",
+            "modal",
+            "--targets",
+            "models/targets/rig_table3.toml",
+            "--param",
+            "force.driveshaft.stiffness=25305.84:1000..100000",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let updated = clonk_model::load(&out).unwrap();
+    let k = clonk_model::params::get(&updated, "force.driveshaft.stiffness").unwrap();
+    assert!(
+        (k / k23 - 1.0).abs() < 0.01,
+        "k23 fitted {k}, reference {k23}"
+    );
+    // Every other line kept; one line changed plus the provenance note.
+    let text = std::fs::read_to_string(&out).unwrap();
+    let changed = base
+        .lines()
+        .zip(text.lines())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(changed, 1);
+    assert!(text.contains("# fitted by clonk fit "), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
