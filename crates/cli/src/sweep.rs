@@ -130,7 +130,7 @@ enum Metric {
     Final(usize),
 }
 
-fn parse_metric(name: &str, sensors: &[String]) -> Result<(Metric, String), String> {
+fn parse_metric(name: &str, sensors: &[(String, String)]) -> Result<(Metric, String), String> {
     if name == "impacts" {
         return Ok((Metric::Impacts, "1".into()));
     }
@@ -142,11 +142,15 @@ fn parse_metric(name: &str, sensors: &[String]) -> Result<(Metric, String), Stri
         ("final:", Metric::Final as fn(usize) -> Metric),
     ] {
         if let Some(s) = name.strip_prefix(prefix) {
-            return match sensors.iter().position(|x| x == s) {
-                Some(k) => Ok((make(k), "sensor".into())),
+            return match sensors.iter().position(|x| x.0 == s) {
+                Some(k) => Ok((make(k), sensors[k].1.clone())),
                 None => Err(format!(
                     "metric `{name}`: no sensor `{s}`; sensors: {}",
-                    sensors.join(", ")
+                    sensors
+                        .iter()
+                        .map(|x| x.0.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 )),
             };
         }
@@ -196,7 +200,15 @@ fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         Ok(s) => s,
         Err(e) => return input(e.to_string()),
     };
-    let sensors: Vec<String> = model.sensors.iter().map(|s| s.name.clone()).collect();
+    // Sensor names and units in channel order, from the unmodified model.
+    let sensors: Vec<(String, String)> = match clonk_model::build(&model, &a.case) {
+        Ok(b) => b
+            .sensors
+            .iter()
+            .map(|s| (s.name.clone(), s.unit.to_string()))
+            .collect(),
+        Err(e) => return input(e.to_string()),
+    };
     let mut metrics = Vec::new();
     let mut units = Vec::new();
     for m in &a.metric {
