@@ -11,7 +11,9 @@
 
 use crate::Outcome;
 use clonk_diagnose::lsq::{LmOptions, Parameter};
-use clonk_diagnose::target::{fit, MeasuredMode, ModalTarget, Mode, Objective, Response};
+use clonk_diagnose::target::{
+    fit, Channel, MeasuredMode, ModalTarget, Mode, Objective, Response, TimeHistoryTarget,
+};
 use clonk_model::Model;
 use std::path::Path;
 
@@ -23,12 +25,73 @@ pub struct FitArgs<'a> {
     pub out: &'a Path,
 }
 
-/// Reads a modal targets file (models/targets/rig_table3.toml).
-pub fn read_targets(path: &Path) -> Result<ModalTarget, String> {
+/// The targets of a targets file.
+pub struct Targets {
+    pub modal: Option<ModalTarget>,
+    pub time_histories: Vec<TimeHistoryTarget>,
+}
+
+/// Reads a targets file: an optional modal `[target]` with
+/// `[[target.mode]]` (models/targets/rig_table3.toml) and any number of
+/// `[[time_history]]` tables (`name`, `recording` relative to the targets
+/// file, `channel` = a model sensor and recording channel, `sigma` in the
+/// channel's unit, optional `window = [t0, t1]` in s).
+pub fn read_targets(path: &Path) -> Result<Targets, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let v: toml::Value = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     let e = |m: &str| format!("{}: {m}", path.display());
-    let t = v.get("target").ok_or_else(|| e("no [target] table"))?;
+    let num = |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
+    let mut time_histories = Vec::new();
+    if let Some(list) = v.get("time_history").and_then(|x| x.as_array()) {
+        for (i, th) in list.iter().enumerate() {
+            let item = |k: &str| {
+                th.get(k)
+                    .ok_or_else(|| e(&format!("time_history {}: `{k}` missing", i + 1)))
+            };
+            let name = item("name")?.as_str().unwrap_or("time_history").to_string();
+            let rec = item("recording")?
+                .as_str()
+                .ok_or_else(|| e(&format!("time_history `{name}`: recording is a path")))?;
+            let rec = path.parent().unwrap_or(Path::new(".")).join(rec);
+            let channel = item("channel")?
+                .as_str()
+                .ok_or_else(|| e(&format!("time_history `{name}`: channel is a name")))?;
+            let sigma = num(item("sigma")?)
+                .ok_or_else(|| e(&format!("time_history `{name}`: sigma is a number")))?;
+            let r =
+                clonk_signal::recording::Recording::read(&rec).map_err(|x| e(&x.to_string()))?;
+            let ch = r
+                .channels
+                .iter()
+                .find(|c| c.name == channel)
+                .ok_or_else(|| {
+                    e(&format!(
+                        "time_history `{name}`: {} has no channel `{channel}`",
+                        rec.display()
+                    ))
+                })?;
+            let mut t =
+                TimeHistoryTarget::new(&name, channel, r.time.clone(), ch.values.clone(), sigma)
+                    .map_err(|x| e(&x.to_string()))?;
+            if let Some(w) = th.get("window").and_then(|x| x.as_array()) {
+                let w: Vec<f64> = w.iter().filter_map(num).collect();
+                if w.len() != 2 {
+                    return Err(e(&format!("time_history `{name}`: window = [t0, t1]")));
+                }
+                t = t.with_window(w[0], w[1]).map_err(|x| e(&x.to_string()))?;
+            }
+            time_histories.push(t);
+        }
+    }
+    let Some(t) = v.get("target") else {
+        if time_histories.is_empty() {
+            return Err(e("no [target] table and no [[time_history]]"));
+        }
+        return Ok(Targets {
+            modal: None,
+            time_histories,
+        });
+    };
     let name = t
         .get("name")
         .and_then(|x| x.as_str())
@@ -40,7 +103,6 @@ pub fn read_targets(path: &Path) -> Result<ModalTarget, String> {
             )));
         }
     }
-    let num = |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
     let modes = t
         .get("mode")
         .and_then(|x| x.as_array())
@@ -77,15 +139,21 @@ pub fn read_targets(path: &Path) -> Result<ModalTarget, String> {
         }
     }
     target.validate().map_err(|x| e(&x.to_string()))?;
-    Ok(target)
+    Ok(Targets {
+        modal: Some(target),
+        time_histories,
+    })
 }
 
-/// The linearised modes of `model` with `params` set, as a [`Response`].
-pub fn modal_response(
+/// The linearised modes (when `modal`) and the transient's sensor channels
+/// (when `transient`) of `model` with `params` set, as a [`Response`].
+pub fn response(
     model: &Model,
     case: &str,
     names: &[String],
     values: &[f64],
+    modal: bool,
+    transient: bool,
 ) -> Result<Response, String> {
     let mut m = model.clone();
     for (n, v) in names.iter().zip(values) {
@@ -95,9 +163,10 @@ pub fn modal_response(
     let init = built
         .initial_state()
         .map_err(|e| format!("initial state: {e}"))?;
-    let modes = clonk_model::run::eigen(&built, &init).map_err(|e| e.to_string())?;
-    Ok(Response {
-        modes: modes
+    let mut r = Response::default();
+    if modal {
+        let modes = clonk_model::run::eigen(&built, &init).map_err(|e| e.to_string())?;
+        r.modes = modes
             .modes
             .iter()
             .map(|md| Mode {
@@ -105,9 +174,27 @@ pub fn modal_response(
                 damping_ratio: md.damping_ratio,
                 shape: md.magnitude.clone(),
             })
-            .collect(),
-        ..Default::default()
-    })
+            .collect();
+    }
+    if transient {
+        let mut built = built;
+        let out = clonk_model::run::run_transient(&mut built, &init, &mut |_| {})
+            .map_err(|e| e.to_string())?;
+        if let Some(f) = &out.failure {
+            return Err(format!("solver stopped at t = {:.6} s: {}", f.t, f.reason));
+        }
+        r.channels = built
+            .sensors
+            .iter()
+            .zip(out.channels)
+            .map(|(s, values)| Channel {
+                name: s.name.clone(),
+                time: out.time.clone(),
+                values,
+            })
+            .collect();
+    }
+    Ok(r)
 }
 
 /// Where a parameter sits in the model file: `[[kind]]` block with
@@ -237,7 +324,7 @@ pub fn run(a: &FitArgs) -> anyhow::Result<Outcome> {
         eprintln!("error: {m}");
         Ok(Outcome::BadInput)
     };
-    let target = match read_targets(a.targets) {
+    let targets = match read_targets(a.targets) {
         Ok(t) => t,
         Err(e) => return bad(e),
     };
@@ -262,12 +349,20 @@ pub fn run(a: &FitArgs) -> anyhow::Result<Outcome> {
         }
     }
     let names: Vec<String> = params.iter().map(|p| p.name.clone()).collect();
-    let objective = Objective::new().with(target);
+    let modal = targets.modal.is_some();
+    let transient = !targets.time_histories.is_empty();
+    let mut objective = Objective::new();
+    if let Some(t) = targets.modal {
+        objective.push(t);
+    }
+    for t in targets.time_histories {
+        objective.push(t);
+    }
     let started = std::time::Instant::now();
     let outcome = match fit(
         &objective,
         params,
-        |v: &[f64]| modal_response(&model, a.case, &names, v),
+        |v: &[f64]| response(&model, a.case, &names, v, modal, transient),
         &LmOptions::default(),
     ) {
         Ok(o) => o,
