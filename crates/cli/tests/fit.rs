@@ -63,3 +63,67 @@ fn recovers_driveshaft_stiffness_from_table3() {
     assert!(text.contains("# fitted by clonk fit "), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Time-history target. Reference: a recording of the unperturbed rig
+/// (Case 2 run 10, shortened to 0.4 s, `clonk simulate`; k23 = 21088.2
+/// N m/rad) is reproduced exactly by that k23, so the fit from +20 % must
+/// return it to far better than 1 % (here: the integrator is deterministic,
+/// the residual vanishes at the reference value).
+#[test]
+fn recovers_driveshaft_stiffness_from_a_recording() {
+    let repo = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let base = std::fs::read_to_string(repo.join("models/clunk_rig_case2.toml")).unwrap();
+    let i = base.find("name = \"run10\"").unwrap();
+    let d = "duration = { value = \"2.0 s\"";
+    let j = i + base[i..].find(d).unwrap();
+    let short = format!(
+        "{}duration = {{ value = \"0.4 s\"{}",
+        &base[..j],
+        &base[j + d.len()..]
+    );
+    let dir = std::env::temp_dir().join(format!("clonk_fit_th_test_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let reference = dir.join("reference.toml");
+    std::fs::write(&reference, &short).unwrap();
+    let old = "value = \"21088.2 N m/rad\"";
+    assert_eq!(short.matches(old).count(), 1);
+    let perturbed = dir.join("perturbed.toml");
+    std::fs::write(
+        &perturbed,
+        short.replace(old, "value = \"25305.84 N m/rad\""),
+    )
+    .unwrap();
+    let clonk = env!("CARGO_BIN_EXE_clonk");
+    let o = Command::new(clonk)
+        .arg("simulate")
+        .arg(&reference)
+        .args(["--case", "run10", "--out"])
+        .arg(dir.join("ref"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::write(
+        dir.join("targets.toml"),
+        "[[time_history]]\nname = \"run10_driveshaft\"\nrecording = \"ref/run.h5\"\nchannel = \"driveshaft_torque\"\nsigma = 1.0\n",
+    )
+    .unwrap();
+    let out = dir.join("updated.toml");
+    let o = Command::new(clonk)
+        .arg("fit")
+        .arg(&perturbed)
+        .args(["--case", "run10", "--targets"])
+        .arg(dir.join("targets.toml"))
+        .args([
+            "--param",
+            "force.driveshaft.stiffness=25305.84:1000..100000",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let updated = clonk_model::load(&out).unwrap();
+    let k = clonk_model::params::get(&updated, "force.driveshaft.stiffness").unwrap();
+    assert!((k / 21088.2 - 1.0).abs() < 1e-3, "k23 fitted {k}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
