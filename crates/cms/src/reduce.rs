@@ -284,9 +284,10 @@ pub fn reduce_with_basis(
         loop {
             match eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &eo) {
                 Ok(m) => break m,
-                Err(eigen::EigenError::Factorization { .. }) if attempt < 3 => {
+                Err(eigen::EigenError::Factorization { .. }) if attempt < 4 => {
                     attempt += 1;
                     eo.max_basis = eo.max_basis * 7 / 8 + attempt;
+                    eo.block_size = [3, 2, 4, 5, 2][attempt];
                     eo.initial_shift = None;
                 }
                 // "The first n" is ill-posed when modes n and n + 1 are a
