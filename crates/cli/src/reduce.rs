@@ -101,11 +101,12 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
         se.source.dofs
     );
     println!(
-        "  modes kept       {} elastic ({}: {} fixed-interface up to {:.1} Hz + {} boundary - 6 rigid)",
+        "  modes kept       {} elastic ({}: {} fixed-interface up to {:.1} Hz + {} residual inertia vectors + {} boundary - 6 rigid)",
         se.modes(),
         se.selection.rule.describe(),
         se.selection.fixed_interface_modes,
         se.selection.fixed_interface_hz.last().copied().unwrap_or(0.0),
+        se.selection.residual_vectors,
         se.selection.boundary_dofs
     );
     let f = se.frequencies_hz();

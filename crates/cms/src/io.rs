@@ -61,6 +61,7 @@ pub fn to_h5(se: &Superelement) -> Result<H5File, clonk_signal::SignalError> {
         "fixed_interface_modes",
         Attr::I64(s.fixed_interface_modes as i64),
     )?;
+    f.set_attr(G, "residual_vectors", Attr::I64(s.residual_vectors as i64))?;
     f.set_attr(G, "boundary_dofs", Attr::I64(s.boundary_dofs as i64))?;
     f.set_attr(G, "rigid_modes", Attr::I64(s.rigid_modes as i64))?;
     f.set_attr(G, "source_nodes", Attr::I64(se.source.nodes as i64))?;
@@ -472,6 +473,13 @@ pub fn from_h5(f: &H5File, path: &Path) -> Result<Superelement, CmsError> {
             rule,
             fixed_interface_modes: nfix,
             fixed_interface_hz: fixed_hz,
+            // Schema 1 files written before the attribute existed hold a
+            // plain Craig–Bampton basis.
+            residual_vectors: if f.attr(G, "residual_vectors").is_ok() {
+                iattr("residual_vectors")?
+            } else {
+                0
+            },
             boundary_dofs: iattr("boundary_dofs")?,
             rigid_modes: iattr("rigid_modes")?,
             highest_hz: highest,

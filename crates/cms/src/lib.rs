@@ -226,6 +226,9 @@ pub struct SelectionRecord {
     pub fixed_interface_modes: usize,
     /// Frequencies of the fixed-interface normal modes (Hz), ascending.
     pub fixed_interface_hz: Vec<f64>,
+    /// Residual inertia vectors added to the interior basis (0 for a
+    /// plain Craig–Bampton basis).
+    pub residual_vectors: usize,
     /// Number of boundary (constraint-mode) coordinates, 6 per interface.
     pub boundary_dofs: usize,
     /// Rigid-body modes identified and removed (6 for a free component).

@@ -45,6 +45,13 @@ pub struct ReduceOptions {
     /// Compute I9 (`(3nq)²` numbers, the second-order term of the inertia
     /// tensor; ADAMS leaves it out by default).
     pub second_order_invariants: bool,
+    /// Augment the interior basis with the residual inertia vectors (see
+    /// [`residual_inertia_vectors`]): the static interior response to the
+    /// inertia loads of the constraint modes, made orthogonal to the kept
+    /// fixed-interface modes. With a mode count, they take the place of
+    /// the highest fixed-interface modes, so the count is unchanged; a
+    /// count below `6(k−1) + 6k` (k interfaces) keeps the plain basis.
+    pub residual_vectors: bool,
 }
 
 impl ReduceOptions {
@@ -58,6 +65,7 @@ impl ReduceOptions {
             selection,
             damping: 0.005,
             second_order_invariants: true,
+            residual_vectors: true,
         }
     }
 }
@@ -190,7 +198,15 @@ pub fn reduce_with_basis(
                     opts.interfaces.len()
                 )));
             }
-            Some(c - extra)
+            // Residual vectors only when the count holds all of them
+            // (a count that small is a rigid-inertia or smoke-test
+            // reduction, kept as the plain basis).
+            let aug = if opts.residual_vectors && c >= extra + nb {
+                nb
+            } else {
+                0
+            };
+            Some(c - extra - aug)
         }
         ModeSelection::MaxFrequency(f) => {
             if !(f.is_finite() && f > 0.0) {
@@ -326,9 +342,30 @@ pub fn reduce_with_basis(
     }
     let t_eig = t0.elapsed();
 
+    // Residual inertia vectors (interior columns after the normal modes).
+    let t0 = Instant::now();
+    let use_resid = match opts.selection {
+        ModeSelection::Count(c) => opts.residual_vectors && c >= nb - 6 + nb,
+        ModeSelection::MaxFrequency(_) => opts.residual_vectors,
+    };
+    let resid = if use_resid {
+        let x = residual_inertia_vectors(&llt, &m_ii, &m_ib, &phi_ic, &modes.vectors);
+        if nfix_count.is_some() && x.ncols() < nb {
+            return Err(sel_err(format!(
+                "only {} of the {nb} residual inertia vectors are independent of the fixed-interface modes; reduce without residual vectors",
+                x.ncols()
+            )));
+        }
+        x
+    } else {
+        Mat::zeros(ni, 0)
+    };
+    let naug = resid.ncols();
+    let t_cm = t_cm + t0.elapsed();
+
     // Ψ (eq. 5) in reduced-DOF rows, M̂ and K̂ (eq. 6).
     let t0 = Instant::now();
-    let r = nb + nfix;
+    let r = nb + nfix + naug;
     let mut psi = Mat::<f64>::zeros(nr, r);
     for (bi, &row) in bdofs.iter().enumerate() {
         psi[(row, bi)] = 1.0;
@@ -339,6 +376,9 @@ pub fn reduce_with_basis(
         }
         for j in 0..nfix {
             psi[(row, nb + j)] = modes.vectors[(li, j)];
+        }
+        for j in 0..naug {
+            psi[(row, nb + nfix + j)] = resid[(li, j)];
         }
     }
     let par = Par::Seq;
@@ -529,6 +569,7 @@ pub fn reduce_with_basis(
             rule: opts.selection,
             fixed_interface_modes: nfix,
             fixed_interface_hz: fixed_hz,
+            residual_vectors: naug,
             boundary_dofs: nb,
             rigid_modes: 6,
             highest_hz,
@@ -568,6 +609,89 @@ pub fn reduce_with_basis(
         n,
     };
     Ok((se, stats, cb))
+}
+
+/// The residual inertia vectors of a Craig–Bampton basis.
+///
+/// A boundary acceleration `ü_B` loads the interior through the inertia of
+/// the constraint modes, `f_I = −(M_II Φ_IC + M_IB) ü_B`; the kept normal
+/// modes carry only its projection on them, so the quasi-static remainder
+/// is missing from the basis. That remainder is what the modes moving the
+/// interfaces (torsion, axial, n = 1 bending of a tube on two rings) lack:
+/// their frequencies converge slowly with the number of fixed-interface
+/// modes, because each such family has few modes below the cut-off. The
+/// vectors `X = K_II⁻¹ (M_II Φ_IC + M_IB)`, made `M_II`-orthogonal to the
+/// kept normal modes `Φ_IN` (twice, for round-off) and orthonormalised
+/// among themselves (directions with a Gram eigenvalue below `1e-10` of
+/// the largest are dropped), span the first-order static correction of
+/// that load: the reduced eigenvalues of those modes then converge with
+/// the square of the cut-off ratio instead of its first power (the
+/// mode-acceleration argument). The factorisation of `K_II` is the one
+/// of the constraint modes, so the vectors cost `nb` solves.
+fn residual_inertia_vectors(
+    llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
+    m_ii: &SparseColMat<usize, f64>,
+    m_ib: &Mat<f64>,
+    phi_ic: &Mat<f64>,
+    phi_in: &Mat<f64>,
+) -> Mat<f64> {
+    let (ni, nb) = (phi_ic.nrows(), phi_ic.ncols());
+    let mut load = m_ib.clone();
+    sparse_dense_matmul(
+        load.as_mut(),
+        Accum::Add,
+        m_ii.as_ref(),
+        phi_ic.as_ref(),
+        1.0,
+        Par::Seq,
+    );
+    let mut x = llt.solve(&load);
+    let mut mx = Mat::<f64>::zeros(ni, nb);
+    let project_out = |x: &mut Mat<f64>| {
+        if phi_in.ncols() == 0 {
+            return;
+        }
+        let mut mphi = Mat::<f64>::zeros(ni, phi_in.ncols());
+        sparse_dense_matmul(
+            mphi.as_mut(),
+            Accum::Replace,
+            m_ii.as_ref(),
+            phi_in.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+        // Gram of the normal modes (≈ I; solved exactly for safety).
+        let g = symmetrise(&(phi_in.transpose() * &mphi));
+        let c = mphi.transpose() * &*x;
+        let coef = g.llt(Side::Lower).map(|l| l.solve(&c)).unwrap_or(c);
+        *x = &*x - phi_in * &coef;
+    };
+    project_out(&mut x);
+    project_out(&mut x);
+    sparse_dense_matmul(
+        mx.as_mut(),
+        Accum::Replace,
+        m_ii.as_ref(),
+        x.as_ref(),
+        1.0,
+        Par::Seq,
+    );
+    let gram = symmetrise(&(x.transpose() * &mx));
+    let Ok(eig) = gram.self_adjoint_eigen(Side::Lower) else {
+        return Mat::zeros(ni, 0);
+    };
+    let vals: Vec<f64> = (0..nb).map(|i| eig.S()[i]).collect();
+    let vmax = vals.iter().copied().fold(0.0f64, f64::max);
+    let keep: Vec<usize> = (0..nb)
+        .filter(|&i| vmax > 0.0 && vals[i] > 1e-10 * vmax)
+        .collect();
+    let u = eig.U();
+    let t = Mat::from_fn(nb, keep.len(), |i, j| {
+        u[(i, keep[j])] / vals[keep[j]].sqrt()
+    });
+    let mut out = &x * &t;
+    project_out(&mut out);
+    out
 }
 
 /// Splits a reduced matrix into the sparse interior block and the dense

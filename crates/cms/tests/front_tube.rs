@@ -158,19 +158,19 @@ fn free_free_errors(model: &ShellModel, se: &Superelement, f_max: f64) -> f64 {
 
 /// Seed 001 §3.1 / issue 4 asks for every free–free mode below 6 kHz of
 /// the reduced model within 0.5 % of the full fem model (the full
-/// free–free spectrum without its six rigid modes). Measured on this mesh
-/// with the paper's 91 modes: the breathing modes (n ≥ 2, which do not
-/// move the rigid end rings) agree to 1e-7, but the modes that move the
-/// rings converge slowly: first torsion +0.44 %, an n = 1 pair at 3.1 kHz
-/// +0.62 %, a pair at 5.2 kHz +0.97 %. A 12 kHz basis (124 modes) gives
-/// the same 0.97 %: the torsion and axial families have only three or four
-/// fixed-interface modes below 12 kHz. So the test asserts the measured
-/// 1.0 % bound (a regression guard), not the issue's 0.5 %; see DESIGN.md.
+/// free–free spectrum without its six rigid modes). A plain Craig–Bampton
+/// basis of 91 modes (85 fixed-interface) met it for the breathing modes
+/// (n ≥ 2, 1e-7) but not for the modes that move the rigid end rings
+/// (torsion +0.44 %, n = 1 pairs +0.62 % and +0.97 %; a 12 kHz basis gave
+/// the same, the torsion and axial families having only three or four
+/// fixed-interface modes below 12 kHz). With the 12 residual inertia
+/// vectors in place of the 12 highest fixed-interface modes (same count,
+/// 91) the worst mode below 6 kHz is measured at 0.042 %.
 #[test]
 fn free_free_frequencies_below_6_khz_match_full_model() {
     let c = case();
     let e91 = free_free_errors(&c.model, &c.se, 6000.0);
-    assert!(e91 < 0.010, "91 modes: {:.3} %", 100.0 * e91);
+    assert!(e91 < 0.005, "91 modes: {:.3} %", 100.0 * e91);
 }
 
 /// Clamped–clamped modes below 6 kHz: both interfaces clamped on the
@@ -304,7 +304,10 @@ fn orthonormal_basis_and_six_rigid_modes() {
         }
     }
     assert_eq!(c.se.modes(), 91);
-    assert_eq!(c.se.selection.fixed_interface_modes, 85);
+    // 91 = 6 relative boundary motions + 12 residual inertia vectors + 73
+    // fixed-interface modes.
+    assert_eq!(c.se.selection.residual_vectors, 12);
+    assert_eq!(c.se.selection.fixed_interface_modes, 73);
     // six rigid modes of the undeflated CB model: eigenvalues below
     // 1e-6 of the first elastic one (≈ 0 up to round-off)
     let lam = dense_eigenvalues(&c.cb.k_hat, &c.cb.m_hat);
