@@ -84,6 +84,35 @@ pub trait Dae {
     /// Stamps `Φ_q` (`n_c × n_v`, row = constraint, column = velocity).
     fn constraint_jacobian(&self, t: f64, q: &[f64], stamp: &mut Stamp);
 
+    /// [`Dae::tangent_matrix`] at `x.q = q_n ⊕ dv` differentiated with
+    /// respect to the increment `dv` rather than to a perturbation at `x.q`:
+    /// the configuration (stiffness) columns are right-multiplied by the
+    /// tangent operator `T(dv)` of the retraction, `q_n ⊕ (dv + δ) =
+    /// (q_n ⊕ dv) ⊕ (T(dv) δ) + O(δ²)`. The integrator iterates on the
+    /// increment, so with this form its Newton matrix is the exact Jacobian.
+    /// Same entries in the same order as `tangent_matrix`. Default: `T = I`
+    /// (exact for a vector space).
+    fn tangent_matrix_on_increment(
+        &self,
+        x: &DaePoint<'_>,
+        dv: &[f64],
+        f: MatrixFactors,
+        stamp: &mut Stamp,
+    ) {
+        let _ = dv;
+        self.tangent_matrix(x, f, stamp);
+    }
+
+    /// `Φ_q(q) · T(dv)` with `q = q_n ⊕ dv` (see
+    /// [`Dae::tangent_matrix_on_increment`]); same entries in the same order
+    /// as [`Dae::constraint_jacobian`]. In a mirrored stamp block the
+    /// transposed entries stay `Φ_qᵀ` (the constraint forces of the
+    /// residual), via [`Stamp::add_with_transpose`]. Default: `T = I`.
+    fn constraint_jacobian_on_increment(&self, t: f64, q: &[f64], dv: &[f64], stamp: &mut Stamp) {
+        let _ = dv;
+        self.constraint_jacobian(t, q, stamp);
+    }
+
     /// Name of velocity coordinate `dof` for error messages (e.g.
     /// `"body link3, ω_z"`).
     fn coordinate_name(&self, dof: usize) -> String {

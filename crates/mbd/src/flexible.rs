@@ -546,6 +546,187 @@ impl FlexDyn {
         }
     }
 
+    /// Velocity and configuration derivatives of
+    /// [`FlexDyn::residual_nonlinear`] in closed form, row-major `(6 + n)²`:
+    /// `cmat = ∂r/∂(ẋ, Ω, η̇)`, `kmat = ∂r/∂(x, θ, η)` with θ the right
+    /// (body-frame) rotation perturbation `R ← R exp(δθ̂)`. Cost O(n²) (the
+    /// inertia terms are at most quadratic in η and in the velocities).
+    /// `work` must hold the `prepare` results for `st.eta` on return of the
+    /// call (it is recomputed here).
+    pub fn tangent_nonlinear(
+        &self,
+        gravity: &V3,
+        st: &FlexState<'_>,
+        xdd: &V3,
+        omd: &V3,
+        etadd: &[f64],
+        work: &mut FlexWork,
+        cmat: &mut [f64],
+        kmat: &mut [f64],
+    ) {
+        let n = self.n;
+        let nv = 6 + n;
+        let (s, j) = self.prepare(st.eta, work);
+        cmat[..nv * nv].iter_mut().for_each(|x| *x = 0.0);
+        kmat[..nv * nv].iter_mut().for_each(|x| *x = 0.0);
+        let om = st.om;
+        let r = st.r;
+        let rt = r.transpose();
+        let a = rt * (xdd - gravity);
+        let mut s1d = V3::zeros();
+        let mut s1dd = V3::zeros();
+        for k in 0..n {
+            s1d += self.s1[k] * st.etad[k];
+            s1dd += self.s1[k] * etadd[k];
+        }
+        let put = |m: &mut [f64], row: usize, col: usize, b: &M3| {
+            for x in 0..3 {
+                for y in 0..3 {
+                    m[(row + x) * nv + col + y] += b[(x, y)];
+                }
+            }
+        };
+        let so = skew(&om);
+        let ss = skew(&s);
+        let sa = skew(&a);
+        // ---- velocity derivatives ----
+        // x rows: R [Ω × (Ω × S) + 2 Ω × ṡ1].
+        put(
+            cmat,
+            0,
+            3,
+            &(r * (-skew(&om.cross(&s)) - so * ss - skew(&s1d) * 2.0)),
+        );
+        // θ rows: Ω × JΩ + 2 Σ η̇_k (tr P_k Ω − P_kᵀ Ω).
+        let mut ct = so * j - skew(&(j * om));
+        for k in 0..n {
+            let p = &work.p[k];
+            if st.etad[k] != 0.0 {
+                ct += (M3::identity() * p.trace() - p.transpose()) * (2.0 * st.etad[k]);
+            }
+        }
+        put(cmat, 3, 3, &ct);
+        for m in 0..n {
+            let col = 6 + m;
+            let fx = r * om.cross(&self.s1[m]) * 2.0;
+            let p = &work.p[m];
+            let ft = (om * p.trace() - p.transpose() * om) * 2.0;
+            for x in 0..3 {
+                cmat[x * nv + col] = fx[x];
+                cmat[(3 + x) * nv + col] = ft[x];
+            }
+        }
+        // η rows: Ωᵀ P_k Ω − |Ω|² tr P_k + 2 Ω · Σ_l η̇_l G_lk (+ K_g spin loads).
+        for k in 0..n {
+            let p = &work.p[k];
+            let mut gsum = V3::zeros();
+            for l in 0..n {
+                if st.etad[l] != 0.0 {
+                    gsum += self.g[l * n + k] * st.etad[l];
+                }
+                cmat[(6 + k) * nv + 6 + l] = 2.0 * om.dot(&self.g[l * n + k]);
+            }
+            let d = (p + p.transpose()) * om - om * (2.0 * p.trace()) + gsum * 2.0;
+            for x in 0..3 {
+                cmat[(6 + k) * nv + 3 + x] = d[x];
+            }
+        }
+        // ---- configuration derivatives ----
+        // θ: R X → −R X̂ δθ; a = Rᵀ(ẍ − g) → a + â δθ.
+        let xb = omd.cross(&s) + om.cross(&om.cross(&s)) + om.cross(&s1d) * 2.0 + s1dd;
+        put(kmat, 0, 3, &(-(r * skew(&xb))));
+        put(kmat, 3, 3, &(ss * sa));
+        for k in 0..n {
+            let row = self.s1[k].transpose() * sa;
+            for x in 0..3 {
+                kmat[(6 + k) * nv + 3 + x] = row[x];
+            }
+        }
+        // η_m: ∂S = S1_m, ∂P_k = W_mk, ∂c_k = G_mk, ∂I = Q_mᵀ + P_m + Σ_k η_k W_mk.
+        let om2 = om.norm_squared();
+        for m in 0..n {
+            let col = 6 + m;
+            let s1m = self.s1[m];
+            let fx = r * (omd.cross(&s1m) + om.cross(&om.cross(&s1m)));
+            let mut di = self.q[m].transpose() + work.p[m];
+            let mut wd = M3::zeros();
+            let mut gdd = V3::zeros();
+            for k in 0..n {
+                let w = &self.w[m * n + k];
+                if st.eta[k] != 0.0 {
+                    di += w * st.eta[k];
+                }
+                if st.etad[k] != 0.0 {
+                    wd += w * st.etad[k];
+                }
+                if etadd[k] != 0.0 {
+                    gdd += self.g[m * n + k] * etadd[k];
+                }
+                // η rows: G_mk · Ω̇ + Ωᵀ W_mk Ω − |Ω|² tr W_mk.
+                kmat[(6 + k) * nv + col] =
+                    self.g[m * n + k].dot(omd) + om.dot(&(w * om)) - om2 * w.trace();
+            }
+            let dj = M3::identity() * di.trace() - di;
+            let ft = s1m.cross(&a)
+                + dj * omd
+                + om.cross(&(dj * om))
+                + (om * wd.trace() - wd.transpose() * om) * 2.0
+                + gdd;
+            for x in 0..3 {
+                kmat[x * nv + col] = fx[x];
+                kmat[(3 + x) * nv + col] = ft[x];
+            }
+        }
+        if !self.kg.is_empty() {
+            let loads = [
+                a.x,
+                a.y,
+                a.z,
+                omd.x,
+                omd.y,
+                omd.z,
+                om.x * om.x,
+                om.y * om.y,
+                om.z * om.z,
+                om.x * om.y,
+                om.y * om.z,
+                om.z * om.x,
+            ];
+            // ∂(load)/∂Ω for the spin cases, ∂(load)/∂θ = row of â for a.
+            let dspin = |idx: usize| -> V3 {
+                match idx {
+                    6 => V3::new(2.0 * om.x, 0.0, 0.0),
+                    7 => V3::new(0.0, 2.0 * om.y, 0.0),
+                    8 => V3::new(0.0, 0.0, 2.0 * om.z),
+                    9 => V3::new(om.y, om.x, 0.0),
+                    10 => V3::new(0.0, om.z, om.y),
+                    _ => V3::new(om.z, 0.0, om.x),
+                }
+            };
+            for (idx, mat) in &self.kg {
+                let sj = loads[*idx];
+                for k in 0..n {
+                    let mut acc = 0.0;
+                    for l in 0..n {
+                        let v = mat[k * n + l];
+                        acc += v * st.eta[l];
+                        kmat[(6 + k) * nv + 6 + l] += sj * v;
+                    }
+                    if *idx < 3 {
+                        for x in 0..3 {
+                            kmat[(6 + k) * nv + 3 + x] += acc * sa[(*idx, x)];
+                        }
+                    } else if *idx >= 6 {
+                        let d = dspin(*idx);
+                        for x in 0..3 {
+                            cmat[(6 + k) * nv + 3 + x] += acc * d[x];
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     /// Mass matrix (6 + n square, row-major) at `(R, η)`.
     pub fn mass_matrix(&self, r: &M3, eta: &[f64], work: &mut FlexWork, out: &mut [f64]) {
         let n = self.n;

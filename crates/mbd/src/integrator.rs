@@ -22,9 +22,14 @@
 //! ```
 //!
 //! tends to the regular KKT matrix of `M` and `Φ_q` as h → 0 instead of
-//! degenerating like h⁻². The tangent operator of the group is taken as the
-//! identity in this matrix (an O(h‖v‖) approximation that only affects the
-//! Newton contraction rate, never the converged solution).
+//! degenerating like h⁻². Newton's unknown is the increment `h Δq_n`, so
+//! the configuration columns (K_t and Φ_q) carry the tangent operator
+//! `T(h Δq_n)` of the group (`Dae::tangent_matrix_on_increment`,
+//! `Dae::constraint_jacobian_on_increment`): with it the matrix is the exact
+//! Jacobian of the step equations and Newton converges quadratically
+//! (taken as the identity, the contraction rate is O(h‖ω‖)). A DAE that
+//! does not implement these methods gets `T = I`, which affects only the
+//! contraction rate, never the converged solution.
 //!
 //! Parameters from the spectral radius at infinity ρ∞ ∈ [0, 1]:
 //! α_m = (2ρ∞ − 1)/(ρ∞ + 1), α_f = ρ∞/(ρ∞ + 1), γ = ½ + α_f − α_m,
@@ -207,6 +212,7 @@ pub struct GenAlpha {
     stamp: Stamp,
     lu: SparseLu,
     matrix_valid: bool,
+    group_tangent: bool,
     stats: SolverStats,
 }
 
@@ -309,6 +315,7 @@ impl GenAlpha {
             stamp,
             lu,
             matrix_valid: false,
+            group_tangent: true,
             stats: SolverStats::default(),
         };
         me.consistent_accelerations(dae)?;
@@ -357,7 +364,7 @@ impl GenAlpha {
         self.v1.copy_from_slice(&self.v);
         self.vdot1.iter_mut().for_each(|x| *x = 0.0);
         self.lam1.iter_mut().for_each(|x| *x = 0.0);
-        self.assemble(dae, t, f)?;
+        self.assemble(dae, t, f, false)?;
         if !self.lu.factor(&self.stamp) || !self.lu.solve_in_place(&mut self.rhs) {
             return Err(MbdError::SingularMatrix {
                 t,
@@ -386,6 +393,15 @@ impl GenAlpha {
         Ok(())
     }
 
+    /// With `false`, the Newton matrix takes the tangent operator of the
+    /// configuration group as the identity (the O(h‖ω‖) approximation of
+    /// earlier versions: linear instead of quadratic convergence, same
+    /// converged solution). Default `true`; for benchmarks and tests.
+    pub fn set_group_tangent(&mut self, on: bool) {
+        self.group_tangent = on;
+        self.matrix_valid = false;
+    }
+
     /// Current state.
     pub fn state(&self) -> StateView<'_> {
         StateView {
@@ -408,8 +424,16 @@ impl GenAlpha {
         self.c
     }
 
-    /// Assembles the iteration matrix at the trial point `(q1, v1, v̇1, λ1)`.
-    fn assemble<D: Dae>(&mut self, dae: &D, t: f64, f: MatrixFactors) -> Result<()> {
+    /// Assembles the iteration matrix at the trial point `(q1, v1, v̇1, λ1)`;
+    /// with `on_increment`, differentiated with respect to the step
+    /// increment `hdq` (configuration columns × the tangent operator).
+    fn assemble<D: Dae>(
+        &mut self,
+        dae: &D,
+        t: f64,
+        f: MatrixFactors,
+        on_increment: bool,
+    ) -> Result<()> {
         let nv = self.sizes.n_v;
         self.stamp.begin_values();
         let x = DaePoint {
@@ -419,9 +443,15 @@ impl GenAlpha {
             vdot: &self.vdot1,
             lambda: &self.lam1,
         };
-        dae.tangent_matrix(&x, f, &mut self.stamp);
-        self.stamp.set_block(nv, 0, true);
-        dae.constraint_jacobian(t, &self.q1, &mut self.stamp);
+        if on_increment {
+            dae.tangent_matrix_on_increment(&x, &self.hdq, f, &mut self.stamp);
+            self.stamp.set_block(nv, 0, true);
+            dae.constraint_jacobian_on_increment(t, &self.q1, &self.hdq, &mut self.stamp);
+        } else {
+            dae.tangent_matrix(&x, f, &mut self.stamp);
+            self.stamp.set_block(nv, 0, true);
+            dae.constraint_jacobian(t, &self.q1, &mut self.stamp);
+        }
         self.stamp.end_values()?;
         self.stats.jacobian_evaluations += 1;
         if let Some(k) = self.stamp.values().iter().position(|x| !x.is_finite()) {
@@ -506,7 +536,7 @@ impl GenAlpha {
                     self.rhs[nv + i] = -self.phi[i];
                 }
                 if refresh {
-                    self.assemble(dae, t1, factors)?;
+                    self.assemble(dae, t1, factors, self.group_tangent)?;
                     self.stats.factorizations += 1;
                     if !self.lu.factor(&self.stamp) {
                         self.matrix_valid = false;

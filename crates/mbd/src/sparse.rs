@@ -74,6 +74,18 @@ impl Stamp {
         }
     }
 
+    /// As [`Stamp::add`], but in a mirrored block the transposed position
+    /// receives `transposed` instead of `value` (for a block whose mirror
+    /// image differs, e.g. `Φ_q T` below and `Φ_qᵀ` beside the diagonal).
+    #[inline]
+    pub fn add_with_transpose(&mut self, row: usize, col: usize, value: f64, transposed: f64) {
+        let (r, c) = (row + self.row_offset, col + self.col_offset);
+        self.put(r, c, value);
+        if self.mirror {
+            self.put(c, r, transposed);
+        }
+    }
+
     #[inline]
     fn put(&mut self, r: usize, c: usize, value: f64) {
         if self.recording {

@@ -18,8 +18,10 @@ use crate::dae::{Dae, DaePoint, DaeSizes, MatrixFactors};
 use crate::error::{MbdError, Result};
 use crate::flexible::{FlexDyn, FlexNodeMarker, FlexState, FlexWork, FlexibleBody};
 use crate::force::{ForceElement, Wrench, MAX_FORCE_MARKERS};
-use crate::marker::{BodyMarker, GroundMarker, MarkerId, MarkerKinematics, MarkerState, Pose};
-use crate::rotation::{exp_so3, skew, Quat, M3, V3};
+use crate::marker::{
+    BodyMarker, GroundMarker, JacobianColumn, MarkerId, MarkerKinematics, MarkerState, Pose,
+};
+use crate::rotation::{exp_so3, skew, tangent_operator, Quat, M3, V3};
 use crate::sparse::Stamp;
 
 /// Index of a body.
@@ -149,6 +151,7 @@ pub struct System {
     names: HashSet<String>,
     n_c: usize,
     scratch: RefCell<GeoScratch>,
+    flex_tangent_fd: bool,
 }
 
 fn body_v(v: &[f64], o: usize) -> (V3, V3) {
@@ -179,6 +182,7 @@ impl System {
             names: HashSet::new(),
             n_c: 0,
             scratch: RefCell::new(GeoScratch::default()),
+            flex_tangent_fd: false,
         }
     }
 
@@ -303,6 +307,14 @@ impl System {
         };
         self.markers.push(Box::new(marker));
         Ok(MarkerId(self.markers.len() - 1))
+    }
+
+    /// Takes the velocity and configuration derivatives of the flexible
+    /// bodies' inertia terms by central differences of their residuals
+    /// (O(n³) per body) instead of the closed form (O(n²)): a reference for
+    /// tests and benchmarks; the converged solution is the same.
+    pub fn set_flexible_tangent_by_differences(&mut self, on: bool) {
+        self.flex_tangent_fd = on;
     }
 
     /// Number of flexible bodies.
@@ -841,13 +853,16 @@ impl System {
 
     /// Stamps the dense `(6 + n)²` block of flexible body `i`:
     /// `f.mass M + f.damping (C_nl + D) + f.stiffness (K_nl + K)` with the
-    /// nonlinear parts by central differences of the body residual over its
-    /// own coordinates (local, cost O((6 + n) n²)).
+    /// nonlinear parts in closed form (`FlexDyn::tangent_nonlinear`, cost
+    /// O(n²)), or, after [`System::set_flexible_tangent_by_differences`], by
+    /// central differences of the body residual over its own coordinates
+    /// (cost O(n³)).
     fn flex_tangent(
         &self,
         i: usize,
         s: &Slot,
         x: &DaePoint<'_>,
+        dv: Option<&[f64]>,
         f: MatrixFactors,
         stamp: &mut Stamp,
     ) {
@@ -877,12 +892,27 @@ impl System {
         );
         sc.cmat.iter_mut().for_each(|c| *c = 0.0);
         sc.kmat.iter_mut().for_each(|c| *c = 0.0);
-        // Local copies: only this body's slice is perturbed.
-        sc.qb.clear();
-        sc.qb.extend_from_slice(x.q);
-        sc.vb.clear();
-        sc.vb.extend_from_slice(x.v);
-        if f.damping != 0.0 {
+        if !self.flex_tangent_fd {
+            let (_, st) = self.flex_state(s, x.q, x.v);
+            let (xdd, omd) = body_v(x.vdot, s.v_off);
+            fb.tangent_nonlinear(
+                &self.gravity,
+                &st,
+                &xdd,
+                &omd,
+                &x.vdot[s.v_off + 6..s.v_off + s.n_v],
+                &mut sc.work,
+                &mut sc.cmat,
+                &mut sc.kmat,
+            );
+        } else {
+            // Local copies: only this body's slice is perturbed.
+            sc.qb.clear();
+            sc.qb.extend_from_slice(x.q);
+            sc.vb.clear();
+            sc.vb.extend_from_slice(x.v);
+        }
+        if self.flex_tangent_fd && f.damping != 0.0 {
             for c in 0..nv {
                 let h = 1e-7 * (1.0 + x.v[s.v_off + c].abs());
                 for sign in [1.0, -1.0] {
@@ -896,7 +926,7 @@ impl System {
                 }
             }
         }
-        if f.stiffness != 0.0 {
+        if self.flex_tangent_fd && f.stiffness != 0.0 {
             for c in 0..nv {
                 let scale = if c < 3 {
                     1.0 + x.q[s.q_off..s.q_off + 3]
@@ -919,6 +949,17 @@ impl System {
                 }
             }
         }
+        if f.stiffness != 0.0 {
+            if let Some(tm) = Self::slot_tangent(s, dv) {
+                for a in 0..nv {
+                    let row = &mut sc.kmat[a * nv + 3..a * nv + 6];
+                    let k = [row[0], row[1], row[2]];
+                    for (c, out) in row.iter_mut().enumerate() {
+                        *out = k[0] * tm[(0, c)] + k[1] * tm[(1, c)] + k[2] * tm[(2, c)];
+                    }
+                }
+            }
+        }
         for a in 0..nv {
             for b in 0..nv {
                 let mut val = f.mass * sc.mass[a * nv + b]
@@ -928,6 +969,284 @@ impl System {
                     val += f.damping * fb.d[a - 6] + f.stiffness * fb.k[a - 6];
                 }
                 stamp.add(s.v_off + a, s.v_off + b, val);
+            }
+        }
+    }
+
+    /// Tangent operator `T(dv_rot)` of slot `s` at increment `dv`, or
+    /// `None` when the rotation increment is zero (T = I).
+    fn slot_tangent(s: &Slot, dv: Option<&[f64]>) -> Option<M3> {
+        let dv = dv?;
+        let o = s.v_off;
+        let psi = V3::new(dv[o + 3], dv[o + 4], dv[o + 5]);
+        if psi == V3::zeros() {
+            None
+        } else {
+            Some(tangent_operator(&psi))
+        }
+    }
+
+    /// The rotational Jacobian columns of marker `mk` composed with the
+    /// tangent operator of its body at increment `dv`: `(first rotational
+    /// dof, [Σ_i col_i T_i0, Σ_i col_i T_i1, Σ_i col_i T_i2])`. `None` for
+    /// ground markers, a zero rotation increment, or markers whose columns
+    /// 3..6 are not their body's rotational coordinates in order.
+    fn rotated_columns(
+        &self,
+        mk: &dyn MarkerKinematics,
+        q: &[f64],
+        dv: Option<&[f64]>,
+    ) -> Option<(usize, [JacobianColumn; 3])> {
+        let s = self.slots.get(mk.body()?)?;
+        let t = Self::slot_tangent(s, dv)?;
+        if mk.n_columns() < 6 {
+            return None;
+        }
+        let o = s.v_off + 3;
+        let c = [mk.column(q, 3), mk.column(q, 4), mk.column(q, 5)];
+        if (0..3).any(|i| c[i].dof != o + i) {
+            return None;
+        }
+        let comb = |r: usize| JacobianColumn {
+            dof: o + r,
+            lin: c[0].lin * t[(0, r)] + c[1].lin * t[(1, r)] + c[2].lin * t[(2, r)],
+            ang: c[0].ang * t[(0, r)] + c[1].ang * t[(1, r)] + c[2].ang * t[(2, r)],
+        };
+        Some((o, [comb(0), comb(1), comb(2)]))
+    }
+
+    /// `Φ_q`, with `dv`: `Φ_q T(dv)` (see `Dae::constraint_jacobian_on_increment`).
+    fn constraint_jacobian_with(&self, t: f64, q: &[f64], dv: Option<&[f64]>, stamp: &mut Stamp) {
+        let mut poses = [Pose::identity(); MAX_MARKERS];
+        let mut ev = ConstraintEval::default();
+        let mut rot: [Option<(usize, [JacobianColumn; 3])>; MAX_MARKERS] = [None; MAX_MARKERS];
+        for s in &self.constraints {
+            let ms = s.c.markers();
+            self.poses(q, ms, &mut poses);
+            s.c.evaluate(t, &poses[..ms.len()], &mut ev);
+            for (mi, m) in ms.iter().enumerate() {
+                rot[mi] = self.rotated_columns(&*self.markers[m.0], q, dv);
+            }
+            for e in 0..s.c.n_eq() {
+                if !s.active[e] {
+                    continue;
+                }
+                for (mi, m) in ms.iter().enumerate() {
+                    let mk = &self.markers[m.0];
+                    let g = &ev.grad[e][mi];
+                    for kc in 0..mk.n_columns() {
+                        let col = mk.column(q, kc);
+                        let val = g.dp.dot(&col.lin) + g.dphi.dot(&col.ang);
+                        match &rot[mi] {
+                            // Φ_q T in the constraint rows; the mirrored
+                            // Φ_qᵀ of the constraint forces keeps Φ_q.
+                            Some((o, tc)) if col.dof >= *o && col.dof < o + 3 => {
+                                let c = &tc[col.dof - o];
+                                let tval = g.dp.dot(&c.lin) + g.dphi.dot(&c.ang);
+                                stamp.add_with_transpose(s.rows[e], col.dof, tval, val);
+                            }
+                            _ => stamp.add(s.rows[e], col.dof, val),
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The tangent matrix; with `dv`, the configuration columns composed
+    /// with the tangent operator `T(dv)` (see `Dae::tangent_matrix_on_increment`).
+    fn tangent_matrix_with(
+        &self,
+        x: &DaePoint<'_>,
+        dv: Option<&[f64]>,
+        f: MatrixFactors,
+        stamp: &mut Stamp,
+    ) {
+        let (t, q, v, lambda) = (x.t, x.q, x.v, x.lambda);
+        // Bodies: f.mass · diag(m I, J) + f.damping · gyroscopic.
+        for s in &self.slots {
+            let i = match s.kind {
+                SlotKind::Rigid(i) => i,
+                SlotKind::Flex(i) => {
+                    self.flex_tangent(i, s, x, dv, f, stamp);
+                    continue;
+                }
+            };
+            let b = &self.bodies[i];
+            let o = s.v_off;
+            let (_, w) = body_v(v, o);
+            let g = skew(&w) * b.inertia - skew(&(b.inertia * w));
+            for c in 0..6 {
+                for rr in 0..6 {
+                    let val = match (rr < 3, c < 3) {
+                        (true, true) if rr == c => f.mass * b.mass,
+                        (false, false) => {
+                            f.mass * b.inertia[(rr - 3, c - 3)] + f.damping * g[(rr - 3, c - 3)]
+                        }
+                        _ => 0.0,
+                    };
+                    stamp.add(o + rr, o + c, val);
+                }
+            }
+        }
+        // Force elements: Jᵀ (c_k K + c_c C) J.
+        let mut states = [MarkerState {
+            pose: Pose::identity(),
+            vel: V3::zeros(),
+            omega: V3::zeros(),
+        }; MAX_FORCE_MARKERS];
+        let mut kmat = [0.0; 36 * MAX_FORCE_MARKERS * MAX_FORCE_MARKERS];
+        // With a rotation increment, the stiffness part separately (its
+        // columns take the tangent operator, the damping part's do not).
+        let mut kstiff = [0.0; 36 * MAX_FORCE_MARKERS * MAX_FORCE_MARKERS];
+        let mut rot: [Option<(usize, [JacobianColumn; 3])>; MAX_FORCE_MARKERS] =
+            [None; MAX_FORCE_MARKERS];
+        let recording = stamp.is_recording();
+        for fe in &self.forces {
+            let ms = fe.markers();
+            let m = ms.len();
+            let n = 6 * m;
+            let mut split = false;
+            if !recording {
+                for (k, mk) in ms.iter().enumerate() {
+                    states[k] = self.markers[mk.0].state(q, v);
+                    rot[k] = if f.stiffness != 0.0 {
+                        self.rotated_columns(&*self.markers[mk.0], q, dv)
+                    } else {
+                        None
+                    };
+                    split |= rot[k].is_some();
+                }
+                if split {
+                    fe.jacobian(t, &states[..m], 0.0, f.damping, &mut kmat[..n * n]);
+                    fe.jacobian(t, &states[..m], f.stiffness, 0.0, &mut kstiff[..n * n]);
+                } else {
+                    fe.jacobian(t, &states[..m], f.stiffness, f.damping, &mut kmat[..n * n]);
+                }
+            }
+            let entry = |ca: &JacobianColumn, cb: &JacobianColumn, a: usize, b: usize, k: &[f64]| {
+                let mut val = 0.0;
+                for rr in 0..6 {
+                    let ja = if rr < 3 { ca.lin[rr] } else { ca.ang[rr - 3] };
+                    if ja == 0.0 {
+                        continue;
+                    }
+                    for cc in 0..6 {
+                        let jb = if cc < 3 { cb.lin[cc] } else { cb.ang[cc - 3] };
+                        val += ja * k[(6 * a + rr) * n + 6 * b + cc] * jb;
+                    }
+                }
+                val
+            };
+            for (a, ma) in ms.iter().enumerate() {
+                let mka = &self.markers[ma.0];
+                for ka in 0..mka.n_columns() {
+                    let ca = mka.column(q, ka);
+                    for (b, mb) in ms.iter().enumerate() {
+                        let mkb = &self.markers[mb.0];
+                        for kb in 0..mkb.n_columns() {
+                            let cb = mkb.column(q, kb);
+                            let mut val = 0.0;
+                            if !recording {
+                                val = entry(&ca, &cb, a, b, &kmat);
+                                if split {
+                                    let cbt = match &rot[b] {
+                                        Some((o, tc)) if cb.dof >= *o && cb.dof < o + 3 => {
+                                            tc[cb.dof - o]
+                                        }
+                                        _ => cb,
+                                    };
+                                    val += entry(&ca, &cbt, a, b, &kstiff);
+                                }
+                            }
+                            stamp.add(ca.dof, cb.dof, val);
+                        }
+                    }
+                }
+            }
+        }
+        // Constraints: geometric stiffness ∂(Φ_qᵀ λ)/∂q by central
+        // differences over the bodies each constraint touches.
+        let mut guard = self.scratch.borrow_mut();
+        let sc = &mut *guard;
+        if sc.q.len() != q.len() {
+            sc.q.resize(q.len(), 0.0);
+        }
+        sc.q.copy_from_slice(q);
+        for cs in &self.constraints {
+            let (ub, nb) = self.unique_bodies(cs.c.markers());
+            // Local numbering: the touched bodies' velocity coordinates in order.
+            let mut base = [0usize; MAX_MARKERS + 1];
+            for jb in 0..nb {
+                base[jb + 1] = base[jb] + self.slots[ub[jb]].n_v;
+            }
+            let nl = base[nb];
+            if sc.kloc.len() < nl * nl {
+                sc.kloc.resize(nl * nl, 0.0);
+                sc.gp.resize(nl, 0.0);
+                sc.gm.resize(nl, 0.0);
+            }
+            sc.kloc[..nl * nl].iter_mut().for_each(|x| *x = 0.0);
+            let do_fd = !recording && f.stiffness != 0.0 && cs.active.iter().any(|&a| a);
+            if do_fd {
+                for jb in 0..nb {
+                    let sl = self.slots[ub[jb]];
+                    for c in 0..sl.n_v {
+                        let h = if c < 3 {
+                            1e-7 * (1.0
+                                + q[sl.q_off..sl.q_off + 3]
+                                    .iter()
+                                    .fold(0.0f64, |m, x| m.max(x.abs())))
+                        } else if c < 6 {
+                            1e-7
+                        } else {
+                            1e-7 * (1.0 + q[sl.q_off + 1 + c].abs())
+                        };
+                        for sign in [1.0, -1.0] {
+                            let g = if sign > 0.0 { &mut sc.gp } else { &mut sc.gm };
+                            g[..nl].iter_mut().for_each(|x| *x = 0.0);
+                            Self::perturb_slot(&mut sc.q, &sl, c, sign * h);
+                            self.constraint_force(cs, t, &sc.q, lambda, &mut |dof, val| {
+                                for kb in 0..nb {
+                                    let o = &self.slots[ub[kb]];
+                                    if dof >= o.v_off && dof < o.v_off + o.n_v {
+                                        g[base[kb] + dof - o.v_off] += val;
+                                    }
+                                }
+                            });
+                            sc.q[sl.q_off..sl.q_off + sl.n_q]
+                                .copy_from_slice(&q[sl.q_off..sl.q_off + sl.n_q]);
+                        }
+                        for rr in 0..nl {
+                            sc.kloc[rr * nl + base[jb] + c] = (sc.gp[rr] - sc.gm[rr]) / (2.0 * h);
+                        }
+                    }
+                    if let Some(tm) = Self::slot_tangent(&sl, dv) {
+                        let c0 = base[jb] + 3;
+                        for rr in 0..nl {
+                            let row = &mut sc.kloc[rr * nl + c0..rr * nl + c0 + 3];
+                            let k = [row[0], row[1], row[2]];
+                            for (c, out) in row.iter_mut().enumerate() {
+                                *out = k[0] * tm[(0, c)] + k[1] * tm[(1, c)] + k[2] * tm[(2, c)];
+                            }
+                        }
+                    }
+                }
+            }
+            for ja in 0..nb {
+                let sa = self.slots[ub[ja]];
+                for jc in 0..nb {
+                    let sb = self.slots[ub[jc]];
+                    for rr in 0..sa.n_v {
+                        for cc in 0..sb.n_v {
+                            stamp.add(
+                                sa.v_off + rr,
+                                sb.v_off + cc,
+                                f.stiffness * sc.kloc[(base[ja] + rr) * nl + base[jc] + cc],
+                            );
+                        }
+                    }
+                }
             }
         }
     }
@@ -1051,179 +1370,26 @@ impl Dae for System {
     }
 
     fn tangent_matrix(&self, x: &DaePoint<'_>, f: MatrixFactors, stamp: &mut Stamp) {
-        let (t, q, v, lambda) = (x.t, x.q, x.v, x.lambda);
-        // Bodies: f.mass · diag(m I, J) + f.damping · gyroscopic.
-        for s in &self.slots {
-            let i = match s.kind {
-                SlotKind::Rigid(i) => i,
-                SlotKind::Flex(i) => {
-                    self.flex_tangent(i, s, x, f, stamp);
-                    continue;
-                }
-            };
-            let b = &self.bodies[i];
-            let o = s.v_off;
-            let (_, w) = body_v(v, o);
-            let g = skew(&w) * b.inertia - skew(&(b.inertia * w));
-            for c in 0..6 {
-                for rr in 0..6 {
-                    let val = match (rr < 3, c < 3) {
-                        (true, true) if rr == c => f.mass * b.mass,
-                        (false, false) => {
-                            f.mass * b.inertia[(rr - 3, c - 3)] + f.damping * g[(rr - 3, c - 3)]
-                        }
-                        _ => 0.0,
-                    };
-                    stamp.add(o + rr, o + c, val);
-                }
-            }
-        }
-        // Force elements: Jᵀ (c_k K + c_c C) J.
-        let mut states = [MarkerState {
-            pose: Pose::identity(),
-            vel: V3::zeros(),
-            omega: V3::zeros(),
-        }; MAX_FORCE_MARKERS];
-        let mut kmat = [0.0; 36 * MAX_FORCE_MARKERS * MAX_FORCE_MARKERS];
-        let recording = stamp.is_recording();
-        for fe in &self.forces {
-            let ms = fe.markers();
-            let m = ms.len();
-            let n = 6 * m;
-            if !recording {
-                for (k, mk) in ms.iter().enumerate() {
-                    states[k] = self.markers[mk.0].state(q, v);
-                }
-                fe.jacobian(t, &states[..m], f.stiffness, f.damping, &mut kmat[..n * n]);
-            }
-            for (a, ma) in ms.iter().enumerate() {
-                let mka = &self.markers[ma.0];
-                for ka in 0..mka.n_columns() {
-                    let ca = mka.column(q, ka);
-                    for (b, mb) in ms.iter().enumerate() {
-                        let mkb = &self.markers[mb.0];
-                        for kb in 0..mkb.n_columns() {
-                            let cb = mkb.column(q, kb);
-                            let mut val = 0.0;
-                            if !recording {
-                                for rr in 0..6 {
-                                    let ja = if rr < 3 { ca.lin[rr] } else { ca.ang[rr - 3] };
-                                    if ja == 0.0 {
-                                        continue;
-                                    }
-                                    for cc in 0..6 {
-                                        let jb = if cc < 3 { cb.lin[cc] } else { cb.ang[cc - 3] };
-                                        val += ja * kmat[(6 * a + rr) * n + 6 * b + cc] * jb;
-                                    }
-                                }
-                            }
-                            stamp.add(ca.dof, cb.dof, val);
-                        }
-                    }
-                }
-            }
-        }
-        // Constraints: geometric stiffness ∂(Φ_qᵀ λ)/∂q by central
-        // differences over the bodies each constraint touches.
-        let mut guard = self.scratch.borrow_mut();
-        let sc = &mut *guard;
-        if sc.q.len() != q.len() {
-            sc.q.resize(q.len(), 0.0);
-        }
-        sc.q.copy_from_slice(q);
-        for cs in &self.constraints {
-            let (ub, nb) = self.unique_bodies(cs.c.markers());
-            // Local numbering: the touched bodies' velocity coordinates in order.
-            let mut base = [0usize; MAX_MARKERS + 1];
-            for jb in 0..nb {
-                base[jb + 1] = base[jb] + self.slots[ub[jb]].n_v;
-            }
-            let nl = base[nb];
-            if sc.kloc.len() < nl * nl {
-                sc.kloc.resize(nl * nl, 0.0);
-                sc.gp.resize(nl, 0.0);
-                sc.gm.resize(nl, 0.0);
-            }
-            sc.kloc[..nl * nl].iter_mut().for_each(|x| *x = 0.0);
-            let do_fd = !recording && f.stiffness != 0.0 && cs.active.iter().any(|&a| a);
-            if do_fd {
-                for jb in 0..nb {
-                    let sl = self.slots[ub[jb]];
-                    for c in 0..sl.n_v {
-                        let h = if c < 3 {
-                            1e-7 * (1.0
-                                + q[sl.q_off..sl.q_off + 3]
-                                    .iter()
-                                    .fold(0.0f64, |m, x| m.max(x.abs())))
-                        } else if c < 6 {
-                            1e-7
-                        } else {
-                            1e-7 * (1.0 + q[sl.q_off + 1 + c].abs())
-                        };
-                        for sign in [1.0, -1.0] {
-                            let g = if sign > 0.0 { &mut sc.gp } else { &mut sc.gm };
-                            g[..nl].iter_mut().for_each(|x| *x = 0.0);
-                            Self::perturb_slot(&mut sc.q, &sl, c, sign * h);
-                            self.constraint_force(cs, t, &sc.q, lambda, &mut |dof, val| {
-                                for kb in 0..nb {
-                                    let o = &self.slots[ub[kb]];
-                                    if dof >= o.v_off && dof < o.v_off + o.n_v {
-                                        g[base[kb] + dof - o.v_off] += val;
-                                    }
-                                }
-                            });
-                            sc.q[sl.q_off..sl.q_off + sl.n_q]
-                                .copy_from_slice(&q[sl.q_off..sl.q_off + sl.n_q]);
-                        }
-                        for rr in 0..nl {
-                            sc.kloc[rr * nl + base[jb] + c] = (sc.gp[rr] - sc.gm[rr]) / (2.0 * h);
-                        }
-                    }
-                }
-            }
-            for ja in 0..nb {
-                let sa = self.slots[ub[ja]];
-                for jc in 0..nb {
-                    let sb = self.slots[ub[jc]];
-                    for rr in 0..sa.n_v {
-                        for cc in 0..sb.n_v {
-                            stamp.add(
-                                sa.v_off + rr,
-                                sb.v_off + cc,
-                                f.stiffness * sc.kloc[(base[ja] + rr) * nl + base[jc] + cc],
-                            );
-                        }
-                    }
-                }
-            }
-        }
+        self.tangent_matrix_with(x, None, f, stamp);
     }
 
+
     fn constraint_jacobian(&self, t: f64, q: &[f64], stamp: &mut Stamp) {
-        let mut poses = [Pose::identity(); MAX_MARKERS];
-        let mut ev = ConstraintEval::default();
-        for s in &self.constraints {
-            let ms = s.c.markers();
-            self.poses(q, ms, &mut poses);
-            s.c.evaluate(t, &poses[..ms.len()], &mut ev);
-            for e in 0..s.c.n_eq() {
-                if !s.active[e] {
-                    continue;
-                }
-                for (mi, m) in ms.iter().enumerate() {
-                    let mk = &self.markers[m.0];
-                    let g = &ev.grad[e][mi];
-                    for kc in 0..mk.n_columns() {
-                        let col = mk.column(q, kc);
-                        stamp.add(
-                            s.rows[e],
-                            col.dof,
-                            g.dp.dot(&col.lin) + g.dphi.dot(&col.ang),
-                        );
-                    }
-                }
-            }
-        }
+        self.constraint_jacobian_with(t, q, None, stamp);
+    }
+
+    fn constraint_jacobian_on_increment(&self, t: f64, q: &[f64], dv: &[f64], stamp: &mut Stamp) {
+        self.constraint_jacobian_with(t, q, Some(dv), stamp);
+    }
+
+    fn tangent_matrix_on_increment(
+        &self,
+        x: &DaePoint<'_>,
+        dv: &[f64],
+        f: MatrixFactors,
+        stamp: &mut Stamp,
+    ) {
+        self.tangent_matrix_with(x, Some(dv), f, stamp);
     }
 
     fn coordinate_name(&self, dof: usize) -> String {

@@ -437,3 +437,122 @@ fn cantilever_static_deflection_under_gravity() {
     );
     assert!(((w - exact) / exact).abs() < 1e-4, "{w} vs {exact}");
 }
+
+/// The closed-form velocity and configuration derivatives of the
+/// flexible-body inertia terms (`FlexDyn::tangent_nonlinear`) against
+/// central differences of the residual.
+///
+/// Reference: ∂r/∂v and ∂r/∂q (tangent perturbation q ⊕ δ) of
+/// `Dae::residual_into` by central differences with step 1e-6 (truncation
+/// O(δ²) relative ≈ 1e-12 on these at most cubic terms, round-off ≈ 1e-10
+/// relative), at a spinning, deformed, accelerating state of a free tube
+/// under gravity whose modes carry geometric stiffness of a spin, a
+/// cross-spin and a linear-acceleration load case (all three code paths).
+/// Tolerance 1e-7 relative to the largest entry of each matrix (measured
+/// 8.7e-9 and 4e-13).
+#[test]
+fn flexible_tangent_closed_form_matches_finite_differences() {
+    use clonk_mbd::{GeometricStiffness, InertialLoad};
+    let mut data = beam_data(
+        "tube",
+        -0.3,
+        0.6,
+        3.0,
+        5.9e4,
+        0.038,
+        &FREE_FREE[..2],
+        &[1, 2],
+        true,
+        true,
+    );
+    let n = data.n_modes();
+    for (load, s) in [(InertialLoad::SpinXY, 0.3), (InertialLoad::AccelY, -0.7)] {
+        let matrix = (0..n * n)
+            .map(|k| s * (1.0 + ((k / n) as f64 - (k % n) as f64).abs()).recip())
+            .collect();
+        data.geometric_stiffness
+            .push(GeometricStiffness { load, matrix });
+    }
+    // No linear modal stiffness: the check sees the nonlinear terms only
+    // (with K η ≈ 6e5 in the residual, the round-off of the differences
+    // would be 6e-5 absolute).
+    data.omega2.iter_mut().for_each(|w| *w = 0.0);
+    let mut sys = System::new(V3::new(0.3, -9.81, 0.5));
+    sys.add_flexible_body(
+        FlexibleBody::new(data)
+            .at(
+                V3::new(0.1, -0.2, 0.3),
+                Quat::from_euler_angles(0.3, -0.4, 0.8),
+            )
+            .moving(V3::new(0.5, -0.2, 0.1), V3::new(3.0, -2.0, 150.0))
+            .deformed(
+                (0..n).map(|k| 1e-3 * (k as f64 + 1.0)).collect(),
+                (0..n).map(|k| 0.2 - 0.1 * k as f64).collect(),
+            ),
+    )
+    .unwrap();
+    let (q, v) = sys.initial_state();
+    let s = sys.sizes();
+    let vdot: Vec<f64> = (0..s.n_v).map(|k| 30.0 * (k as f64 + 0.5).sin()).collect();
+    let x = DaePoint {
+        t: 0.0,
+        q: &q,
+        v: &v,
+        vdot: &vdot,
+        lambda: &[],
+    };
+    let dense = |f: MatrixFactors| {
+        let mut st = Stamp::new(s.n_v);
+        sys.tangent_matrix(&x, f, &mut st);
+        st.finish_recording().unwrap();
+        st.begin_values();
+        sys.tangent_matrix(&x, f, &mut st);
+        st.end_values().unwrap();
+        st.to_dense()
+    };
+    let c = dense(MatrixFactors {
+        mass: 0.0,
+        damping: 1.0,
+        stiffness: 0.0,
+    });
+    let k = dense(MatrixFactors {
+        mass: 0.0,
+        damping: 0.0,
+        stiffness: 1.0,
+    });
+    let h = 1e-6;
+    let (mut rp, mut rm) = (vec![0.0; s.n_v], vec![0.0; s.n_v]);
+    let (mut wc, mut sc_, mut wk, mut sk) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut qp = q.clone();
+    for j in 0..s.n_v {
+        let mut vp = v.clone();
+        vp[j] += h;
+        sys.residual_into(&DaePoint { v: &vp, ..x }, &mut rp);
+        vp[j] -= 2.0 * h;
+        sys.residual_into(&DaePoint { v: &vp, ..x }, &mut rm);
+        for i in 0..s.n_v {
+            let fd = (rp[i] - rm[i]) / (2.0 * h);
+            wc = wc.max((fd - c[(i, j)]).abs());
+            sc_ = sc_.max(fd.abs());
+        }
+        let mut d = vec![0.0; s.n_v];
+        d[j] = h;
+        sys.retract_into(&q, &d, &mut qp);
+        sys.residual_into(&DaePoint { q: &qp, ..x }, &mut rp);
+        d[j] = -h;
+        sys.retract_into(&q, &d, &mut qp);
+        sys.residual_into(&DaePoint { q: &qp, ..x }, &mut rm);
+        for i in 0..s.n_v {
+            let fd = (rp[i] - rm[i]) / (2.0 * h);
+            wk = wk.max((fd - k[(i, j)]).abs());
+            sk = sk.max(fd.abs());
+        }
+    }
+    eprintln!(
+        "closed-form flexible tangent vs FD: ∂r/∂v {:.2e} (scale {sc_:.2e}), ∂r/∂q {:.2e} (scale {sk:.2e})",
+        wc / sc_,
+        wk / sk
+    );
+    assert!(wc < 1e-7 * sc_, "∂r/∂v: {wc:e} of {sc_:e}");
+    assert!(wk < 1e-7 * sk, "∂r/∂q: {wk:e} of {sk:e}");
+}
