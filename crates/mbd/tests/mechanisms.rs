@@ -518,3 +518,166 @@ fn joint_reactions_hold_the_load() {
         d[1]
     );
 }
+
+/// A heavy top spinning at 1500 rpm on a spherical pivot, tilted 0.3 rad.
+fn spinning_top(w_extra: V3) -> System {
+    let w = 1500.0 * std::f64::consts::TAU / 60.0;
+    let mut sys = System::new(V3::new(0.0, 0.0, -9.81));
+    let tilt = Quat::from_euler_angles(0.3, 0.0, 0.0);
+    let b = sys
+        .add_body(
+            RigidBody::new("top", 2.0, [0.01, 0.01, 0.015])
+                .at(tilt * V3::new(0.0, 0.0, 0.1), tilt)
+                .moving(V3::zeros(), V3::new(0.0, 0.0, w) + w_extra),
+        )
+        .unwrap();
+    let g = sys.ground_marker(V3::zeros(), Quat::identity());
+    let m = sys
+        .body_marker(b, V3::new(0.0, 0.0, -0.1), Quat::identity())
+        .unwrap();
+    sys.add_joint("pivot", JointKind::Spherical, g, m).unwrap();
+    sys
+}
+
+/// The generalized-α iteration matrix with the SO(3) tangent operator is
+/// the exact Jacobian of the step equations.
+///
+/// Reference: central differences (step 1e-7) of the scaled step residual
+/// `[r(q_n ⊕ (hΔq + δ), v + γ′δ, v̇ + β′δ, λ + β′δ_λ)/β′; Φ(q_n ⊕ (hΔq + δ))]`
+/// with respect to (δ, δ_λ), at a rotation increment of 0.16 rad (1500 rpm,
+/// h = 1e-3 s) with off-axis velocity components, against the matrix
+/// stamped by `tangent_matrix_on_increment` and
+/// `constraint_jacobian_on_increment` (with the mirrored Φ_qᵀ block).
+/// Tolerance 1e-8 absolute on entries of order 0.1–1 (round-off of the
+/// differences ≈ 1e-10); the identity approximation is off by
+/// O(|hΔq|) ≈ 8e-3 in the constraint rows, which the same check shows.
+#[test]
+fn newton_matrix_with_tangent_operator_is_the_step_jacobian() {
+    use clonk_mbd::{MatrixFactors, Stamp};
+    let sys = spinning_top(V3::new(3.0, -2.0, 0.0));
+    let (qn, v) = sys.initial_state();
+    let s = sys.sizes();
+    let n = s.n_v + s.n_c;
+    let hdq: Vec<f64> = v.iter().map(|x| x * 1e-3).collect();
+    let lam = [1.0, -2.0, 3.0];
+    let vdot: Vec<f64> = (0..6).map(|k| 10.0 * (k as f64).sin()).collect();
+    let (bp, gp) = (3.0e5, 1.5e3);
+    let f = MatrixFactors {
+        mass: 1.0,
+        damping: gp / bp,
+        stiffness: 1.0 / bp,
+    };
+    let step_residual = |d: &[f64]| -> Vec<f64> {
+        let inc: Vec<f64> = (0..6).map(|i| hdq[i] + d[i]).collect();
+        let mut q1 = qn.clone();
+        sys.retract_into(&qn, &inc, &mut q1);
+        let v1: Vec<f64> = (0..6).map(|i| v[i] + gp * d[i]).collect();
+        let a1: Vec<f64> = (0..6).map(|i| vdot[i] + bp * d[i]).collect();
+        let l1: Vec<f64> = (0..3).map(|i| lam[i] + bp * d[6 + i]).collect();
+        let mut r = vec![0.0; 6];
+        let x = DaePoint {
+            t: 0.0,
+            q: &q1,
+            v: &v1,
+            vdot: &a1,
+            lambda: &l1,
+        };
+        sys.residual_into(&x, &mut r);
+        let mut phi = vec![0.0; 3];
+        sys.constraints_into(0.0, &q1, &mut phi);
+        r.iter().map(|x| x / bp).chain(phi).collect()
+    };
+    let mut q1 = qn.clone();
+    sys.retract_into(&qn, &hdq, &mut q1);
+    let x = DaePoint {
+        t: 0.0,
+        q: &q1,
+        v: &v,
+        vdot: &vdot,
+        lambda: &lam,
+    };
+    let mut worst = [0.0f64; 2];
+    for (case, exact) in [(0, true), (1, false)] {
+        let mut st = Stamp::new(n);
+        for pass in 0..2 {
+            if pass == 1 {
+                st.begin_values();
+            }
+            st.set_block(0, 0, false);
+            if exact {
+                sys.tangent_matrix_on_increment(&x, &hdq, f, &mut st);
+            } else {
+                sys.tangent_matrix(&x, f, &mut st);
+            }
+            st.set_block(s.n_v, 0, true);
+            if exact {
+                sys.constraint_jacobian_on_increment(0.0, &q1, &hdq, &mut st);
+            } else {
+                sys.constraint_jacobian(0.0, &q1, &mut st);
+            }
+            if pass == 0 {
+                st.finish_recording().unwrap();
+            } else {
+                st.end_values().unwrap();
+            }
+        }
+        let a = st.to_dense();
+        for j in 0..n {
+            let mut d = vec![0.0; n];
+            d[j] = 1e-7;
+            let p = step_residual(&d);
+            d[j] = -1e-7;
+            let m = step_residual(&d);
+            for i in 0..n {
+                let fd = (p[i] - m[i]) / 2e-7;
+                worst[case] = worst[case].max((fd - a[(i, j)]).abs());
+            }
+        }
+    }
+    eprintln!(
+        "iteration matrix vs FD step Jacobian: tangent operator {:.2e}, identity {:.2e}",
+        worst[0], worst[1]
+    );
+    assert!(worst[0] < 1e-8, "{}", worst[0]);
+    assert!(worst[1] > 1e-3, "the identity approximation must show: {}", worst[1]);
+}
+
+/// With the exact step Jacobian Newton needs fewer iterations on the
+/// spinning top at h = 1e-3 s (rotation increment 0.16 rad per step),
+/// converging to the same solution.
+///
+/// Reference: the same run with the identity approximation
+/// (`GenAlpha::set_group_tangent(false)`, the earlier behaviour): both
+/// solve the same step equations to the Newton tolerance 1e-10 of the step
+/// displacement, so the pivot-to-centre height agrees to 1e-8 m after
+/// 0.5 s (measured 6e-9: 500 steps of Newton remainders); measured
+/// 5.74 against 6.04 iterations per step and 251 against 344 matrix
+/// factorisations. Asserted: no more iterations and fewer factorisations.
+#[test]
+fn spinning_top_converges_faster_with_the_tangent_operator() {
+    let mut out = Vec::new();
+    for on in [true, false] {
+        let mut sys = spinning_top(V3::zeros());
+        let (q0, mut v0) = sys.initial_state();
+        project_velocities(&sys, 0.0, &q0, &mut v0).unwrap();
+        let opts = IntegratorOptions {
+            h: 1e-3,
+            ..IntegratorOptions::default()
+        };
+        let mut int = GenAlpha::new(&sys, 0.0, &q0, &v0, opts).unwrap();
+        int.set_group_tangent(on);
+        int.run(&mut sys, 0.5, |_| {}).unwrap();
+        let s = int.stats();
+        eprintln!(
+            "top, tangent operator {on}: {:.2} Newton iterations per step, {} factorisations, z = {:.10}",
+            s.newton_iterations as f64 / s.steps as f64,
+            s.factorizations,
+            int.state().q[2]
+        );
+        out.push((s, int.state().q[2]));
+    }
+    let ((a, za), (b, zb)) = (out[0], out[1]);
+    assert!((za - zb).abs() < 1e-8, "{za} vs {zb}");
+    assert!(a.newton_iterations <= b.newton_iterations, "{a:?} vs {b:?}");
+    assert!(a.factorizations < b.factorizations, "{a:?} vs {b:?}");
+}
