@@ -4,7 +4,7 @@
 //! and, for a 91-mode tube body (the size of the driveline's tubes), the
 //! cost of one assembly of its Newton-matrix block with the closed-form
 //! inertia tangent against the earlier central differences, and of one
-//! step with a fresh Newton matrix.
+//! step that assembles and factorises a new Newton matrix.
 use clonk_mbd::dae::{Dae, DaePoint};
 use clonk_mbd::problems::beam::{driveshaft_tube, FREE_FREE};
 use clonk_mbd::rotation::{Quat, V3};
@@ -50,31 +50,61 @@ fn flex_tube_step(c: &mut Criterion) {
 }
 
 /// A 91-mode tube (L = 0.6 m, mean radius 38 mm, 3.08 kg/m, on 120 stations
-/// of four points each): 30 cosine patterns `cos(kπ(i + ½)/N)` (k = 1…30,
-/// discretely orthogonal) along each of y, z and x, and one uniform twist;
-/// frequencies 2π · 100 Hz · (j + 1). A cost model only (the modes of a
-/// real superelement differ, the sizes and the dense coupling do not).
+/// of four points each): along each of y, z and x, 30 patterns from
+/// `cos(kπ(i + ½)/N)` (k = 1…30) made orthogonal to the rigid motions by
+/// Gram–Schmidt (against x along y and z: the rotations), and one twist
+/// `cos(π(i + ½)/N)`; frequencies 2π · 100 Hz · (j + 1). A cost model only
+/// (the modes of a real superelement differ; the sizes and the dense
+/// coupling do not).
 fn tube91() -> ModalBodyData {
     let (l, r, rho_a, stations) = (0.6, 0.038, 3.08, 120usize);
+    let xs: Vec<f64> = (0..stations)
+        .map(|i| (i as f64 + 0.5) / stations as f64 * l - 0.5 * l)
+        .collect();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let unit = |mut v: Vec<f64>| {
+        let n = dot(&v, &v).sqrt();
+        v.iter_mut().for_each(|x| *x /= n);
+        v
+    };
+    let cosine = |k: usize| -> Vec<f64> {
+        (0..stations)
+            .map(|i| (k as f64 * std::f64::consts::PI * (i as f64 + 0.5) / stations as f64).cos())
+            .collect()
+    };
+    // Patterns along y and z: orthogonal to constants (by construction)
+    // and to the linear field (rotation of the frame), and to each other.
+    let mut bending: Vec<Vec<f64>> = vec![unit(xs.clone())];
+    for k in 1..=30 {
+        let mut v = cosine(k);
+        for b in &bending {
+            let c = dot(&v, b);
+            v.iter_mut().zip(b).for_each(|(x, y)| *x -= c * y);
+        }
+        bending.push(unit(v));
+    }
+    bending.remove(0);
+    let axial: Vec<Vec<f64>> = (1..=30).map(cosine).collect();
+    let twist = cosine(1);
     let mut points = Vec::new();
     for i in 0..stations {
-        let x = (i as f64 + 0.5) / stations as f64 * l - 0.5 * l;
         let mass = 0.25 * rho_a * l / stations as f64;
         for (dy, dz) in [(r, 0.0), (-r, 0.0), (0.0, r), (0.0, -r)] {
             let mut shape = Vec::with_capacity(91);
-            for dir in 0..3 {
-                for k in 1..=30 {
-                    let c = (k as f64 * std::f64::consts::PI * (i as f64 + 0.5) / stations as f64)
-                        .cos();
+            for dir in [1usize, 2] {
+                for b in &bending {
                     let mut s = [0.0; 3];
-                    s[(dir + 1) % 3] = c;
+                    s[dir] = b[i];
                     shape.push(s);
                 }
             }
-            shape.push([0.0, -dz / r, dy / r]);
+            for a in &axial {
+                shape.push([a[i], 0.0, 0.0]);
+            }
+            shape.push([0.0, -dz / r * twist[i], dy / r * twist[i]]);
             points.push(MassPoint {
                 mass,
-                position: [x, dy, dz],
+                position: [xs[i], dy, dz],
                 shape,
             });
         }
@@ -131,20 +161,22 @@ fn tube91_tangent(c: &mut Criterion) {
                 st.end_values().expect("values");
             })
         });
-        // One step with a fresh Newton matrix (refresh whenever the
-        // contraction exceeds 1e-12, i.e. at least once per step).
+        // One step with a new Newton matrix (assembled and factorised at the
+        // predictor: `set_group_tangent` invalidates the stored one).
         let opts = IntegratorOptions {
             rho_inf: 1.0,
             h: 2e-5,
-            refresh_contraction: 1e-12,
             ..IntegratorOptions::default()
         };
         let mut int = GenAlpha::new(&sys, 0.0, &q, &v, opts).expect("set-up");
         for _ in 0..5 {
             int.step(&mut sys, 2e-5).expect("warm-up");
         }
-        group.bench_function(format!("step_fresh_matrix_{label}"), |b| {
-            b.iter(|| int.step(&mut sys, 2e-5).expect("step"))
+        group.bench_function(format!("step_new_matrix_{label}"), |b| {
+            b.iter(|| {
+                int.set_group_tangent(true);
+                int.step(&mut sys, 2e-5).expect("step")
+            })
         });
         let st = int.stats();
         eprintln!(

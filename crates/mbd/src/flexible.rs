@@ -551,8 +551,7 @@ impl FlexDyn {
     /// `cmat = ∂r/∂(ẋ, Ω, η̇)`, `kmat = ∂r/∂(x, θ, η)` with θ the right
     /// (body-frame) rotation perturbation `R ← R exp(δθ̂)`. Cost O(n²) (the
     /// inertia terms are at most quadratic in η and in the velocities).
-    /// `work` must hold the `prepare` results for `st.eta` on return of the
-    /// call (it is recomputed here).
+    /// `work` is scratch (filled with P_k, c_k at `st.eta`).
     pub fn tangent_nonlinear(
         &self,
         gravity: &V3,

@@ -1124,20 +1124,21 @@ impl System {
                     fe.jacobian(t, &states[..m], f.stiffness, f.damping, &mut kmat[..n * n]);
                 }
             }
-            let entry = |ca: &JacobianColumn, cb: &JacobianColumn, a: usize, b: usize, k: &[f64]| {
-                let mut val = 0.0;
-                for rr in 0..6 {
-                    let ja = if rr < 3 { ca.lin[rr] } else { ca.ang[rr - 3] };
-                    if ja == 0.0 {
-                        continue;
+            let entry =
+                |ca: &JacobianColumn, cb: &JacobianColumn, a: usize, b: usize, k: &[f64]| {
+                    let mut val = 0.0;
+                    for rr in 0..6 {
+                        let ja = if rr < 3 { ca.lin[rr] } else { ca.ang[rr - 3] };
+                        if ja == 0.0 {
+                            continue;
+                        }
+                        for cc in 0..6 {
+                            let jb = if cc < 3 { cb.lin[cc] } else { cb.ang[cc - 3] };
+                            val += ja * k[(6 * a + rr) * n + 6 * b + cc] * jb;
+                        }
                     }
-                    for cc in 0..6 {
-                        let jb = if cc < 3 { cb.lin[cc] } else { cb.ang[cc - 3] };
-                        val += ja * k[(6 * a + rr) * n + 6 * b + cc] * jb;
-                    }
-                }
-                val
-            };
+                    val
+                };
             for (a, ma) in ms.iter().enumerate() {
                 let mka = &self.markers[ma.0];
                 for ka in 0..mka.n_columns() {
@@ -1372,7 +1373,6 @@ impl Dae for System {
     fn tangent_matrix(&self, x: &DaePoint<'_>, f: MatrixFactors, stamp: &mut Stamp) {
         self.tangent_matrix_with(x, None, f, stamp);
     }
-
 
     fn constraint_jacobian(&self, t: f64, q: &[f64], stamp: &mut Stamp) {
         self.constraint_jacobian_with(t, q, None, stamp);

@@ -134,7 +134,8 @@ fn longitudinal_modes(fe: &RodFe) -> ([[f64; 2]; 2], [f64; 2]) {
     for (j, &l) in lam.iter().enumerate() {
         // Row 1 of (K − λM) x = 0 (its entries do not vanish here).
         let x = [-(k[0][1] - l * m[0][1]), k[0][0] - l * m[0][0]];
-        let mm = x[0] * (m[0][0] * x[0] + m[0][1] * x[1]) + x[1] * (m[1][0] * x[0] + m[1][1] * x[1]);
+        let mm =
+            x[0] * (m[0][0] * x[0] + m[0][1] * x[1]) + x[1] * (m[1][0] * x[0] + m[1][1] * x[1]);
         let s = 1.0 / mm.sqrt();
         v[0][j] = x[0] * s;
         v[1][j] = x[1] * s;
@@ -413,9 +414,7 @@ fn run_crank(h: f64, rho_inf: f64, group_tangent: bool) -> ([f64; 6], f64) {
     // Slideway along world x: marker z axes along x.
     let along_x = Quat::from_axis_angle(&V3::y_axis(), std::f64::consts::FRAC_PI_2);
     let way = sys.ground_marker(V3::zeros(), along_x);
-    let slider_way = sys
-        .body_marker(slider, V3::zeros(), along_x)
-        .unwrap();
+    let slider_way = sys.body_marker(slider, V3::zeros(), along_x).unwrap();
     sys.add_joint("pivot", JointKind::Revolute, ground, pivot)
         .unwrap();
     sys.add_constraint(Box::new(PrescribedRotation::new(
@@ -456,7 +455,14 @@ fn run_crank(h: f64, rho_inf: f64, group_tangent: bool) -> ([f64; 6], f64) {
     let (sq, _) = sys.body_offsets(slider);
     let stats = int.stats();
     (
-        [frame_angle(&sys, rod, st.q), st.q[sq], q[0], q[1], q[2], q[3]],
+        [
+            frame_angle(&sys, rod, st.q),
+            st.q[sq],
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ],
         stats.newton_iterations as f64 / stats.steps as f64,
     )
 }
@@ -500,7 +506,13 @@ fn flexible_slider_crank_matches_the_test_set_reference() {
     assert!((x3 - REF[1]).abs() < 1e-6, "x3 {x3}");
     for k in 2..6 {
         let rel = ((got[k] - REF[k]) / REF[k]).abs();
-        assert!(rel < 0.02, "{}: {} vs {} ({rel:.2e})", names[k], got[k], REF[k]);
+        assert!(
+            rel < 0.02,
+            "{}: {} vs {} ({rel:.2e})",
+            names[k],
+            got[k],
+            REF[k]
+        );
     }
 }
 

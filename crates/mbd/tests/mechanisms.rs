@@ -639,7 +639,11 @@ fn newton_matrix_with_tangent_operator_is_the_step_jacobian() {
         worst[0], worst[1]
     );
     assert!(worst[0] < 1e-8, "{}", worst[0]);
-    assert!(worst[1] > 1e-3, "the identity approximation must show: {}", worst[1]);
+    assert!(
+        worst[1] > 1e-3,
+        "the identity approximation must show: {}",
+        worst[1]
+    );
 }
 
 /// With the exact step Jacobian Newton needs fewer iterations on the
