@@ -29,6 +29,14 @@
 //! (K_q, M_q) (all invariants transformed alike), and the results are
 //! compared in the original coordinates q = T η.
 
+// The test set's 7-digit π and its published 16-digit reference values are
+// kept as printed; the invariants are index-heavy tensor loops.
+#![allow(
+    clippy::approx_constant,
+    clippy::excessive_precision,
+    clippy::needless_range_loop
+)]
+
 use clonk_mbd::assembly::{rank_check, remove_redundant};
 use clonk_mbd::law::Linear;
 use clonk_mbd::problems::beam::quadrature;
