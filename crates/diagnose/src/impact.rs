@@ -19,6 +19,17 @@
 //!   other without a clearance sample counts as a loss and an impact at the
 //!   same sample).
 //!
+//! # Rebounds
+//! With a stiff mesh and little damping the teeth bounce: contact for a
+//! fraction of a mesh-mode period, a few milliseconds of clearance, contact
+//! again on the same flank. With `rebound > 0`, an impact on the same side
+//! as the previous impact and less than `rebound` seconds after it is a
+//! rebound of that impact (one clunk event; the contact loss before it is
+//! dropped too) and is counted in [`Impact::rebounds`] of the first impact,
+//! whose peak-to-peak window then runs over the rebounds. The default 0
+//! keeps every flank closure an impact.
+//!
+//! # Classes
 //! An impact on the side of the last contact is *single-sided* (S). One on
 //! the other side opens a *double-sided* impact (D), "the meshing elements
 //! pass into clearance and then impact on the opposite side, then come back
@@ -72,6 +83,9 @@ pub struct ImpactOptions {
     pub min_dwell: f64,
     /// Length (s) of the peak-to-peak window after an impact.
     pub window: f64,
+    /// Same-side impacts less than this (s) after the previous impact are
+    /// rebounds of it, not impacts of their own (0: no merging).
+    pub rebound: f64,
 }
 
 impl Default for ImpactOptions {
@@ -81,6 +95,7 @@ impl Default for ImpactOptions {
         Self {
             min_dwell: 0.0,
             window: 0.05,
+            rebound: 0.0,
         }
     }
 }
@@ -108,6 +123,8 @@ pub struct Impact {
     /// Peak-to-peak acceleration after the impact (NaN without an
     /// acceleration channel).
     pub peak_to_peak: f64,
+    /// Rebounds merged into this impact (`ImpactOptions::rebound`).
+    pub rebounds: usize,
 }
 
 /// One loss of contact.
@@ -269,12 +286,12 @@ pub fn classify(
             ));
         }
     }
-    if !(options.min_dwell >= 0.0 && options.window > 0.0) {
+    if !(options.min_dwell >= 0.0 && options.window > 0.0 && options.rebound >= 0.0) {
         return Err(invalid(
             F,
             format!(
-                "min_dwell {} must be ≥ 0 and window {} > 0",
-                options.min_dwell, options.window
+                "min_dwell {} and rebound {} must be ≥ 0 and window {} > 0",
+                options.min_dwell, options.rebound, options.window
             ),
         ));
     }
@@ -329,12 +346,31 @@ pub fn classify(
         state = s;
     }
 
+    // Rebounds: a same-side impact soon after the previous one joins it.
+    let mut rebounds = vec![0usize; hits.len()];
+    if options.rebound > 0.0 && !hits.is_empty() {
+        let mut kept: Vec<(usize, Side)> = vec![hits[0]];
+        let mut kept_rebounds = vec![0usize];
+        for w in hits.windows(2) {
+            let ((k0, s0), (k1, s1)) = (w[0], w[1]);
+            if s1 == s0 && time[k1] - time[k0] < options.rebound {
+                *kept_rebounds.last_mut().unwrap() += 1;
+                losses.retain(|l| !(l.index > k0 && l.index <= k1));
+            } else {
+                kept.push(w[1]);
+                kept_rebounds.push(0);
+            }
+        }
+        hits = kept;
+        rebounds = kept_rebounds;
+    }
+
     // Classification.
     let mut last = raw[0];
     let mut open: Option<usize> = None;
     let mut doubles = 0usize;
     let mut impacts = Vec::with_capacity(hits.len());
-    for &(k, side) in &hits {
+    for (h, &(k, side)) in hits.iter().enumerate() {
         let kind = match last {
             Some(prev) if prev != side => match open {
                 None => {
@@ -355,6 +391,7 @@ pub fn classify(
             side,
             kind,
             peak_to_peak: f64::NAN,
+            rebounds: rebounds[h],
         });
         last = Some(side);
     }

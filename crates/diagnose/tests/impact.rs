@@ -259,3 +259,67 @@ fn no_impact_notation_and_errors() {
     .to_string();
     assert!(e.contains("lash 0 must be > 0"), "{e}");
 }
+
+/// Rebounds, by construction: a mesh force held on the coast side, then
+/// clearance from 0.10 to 0.40 s, a first closure at 0.40 s lasting 1 ms,
+/// 2 ms of clearance, closure again at 0.403 s (the bounce of a stiff,
+/// undamped mesh), a second separation at 0.90 s and a closure at 1.20 s.
+/// Without merging that is three single-sided impacts, S(3); with
+/// `rebound = 20 ms` the bounce joins the first impact: S(2), the first
+/// with one rebound, the peak-to-peak window from 0.40 s over the bounce
+/// (acceleration +300 at 0.4005 s and −500 at 0.4035 s: 800 rad/s²; the
+/// unmerged first impact sees only its own 3 ms: 300 rad/s²), and one
+/// contact loss fewer. A bounce on the other side is never merged.
+#[test]
+fn rebounds_merge_into_one_impact() {
+    let fs = 10_000.0;
+    let time: Vec<f64> = (0..15_000).map(|i| i as f64 / fs).collect();
+    let contact =
+        |t: f64| t < 0.10 || (0.40..0.401).contains(&t) || (0.403..0.90).contains(&t) || t >= 1.20;
+    let force: Vec<f64> = time
+        .iter()
+        .map(|&t| if contact(t) { -1000.0 } else { 0.0 })
+        .collect();
+    let mut accel = vec![0.0; time.len()];
+    accel[4005] = 300.0;
+    accel[4035] = -500.0;
+    let mesh = MeshSignal::Force {
+        force: &force,
+        threshold: 1e-3,
+    };
+    let raw = classify(&time, mesh, Some(&accel), &ImpactOptions::default()).unwrap();
+    assert_eq!(raw.solution_type, "S(3)");
+    assert_eq!(raw.losses.len(), 3);
+    assert_eq!(raw.single_pp[0], 300.0);
+    let opts = ImpactOptions {
+        rebound: 0.02,
+        ..ImpactOptions::default()
+    };
+    let merged = classify(&time, mesh, Some(&accel), &opts).unwrap();
+    assert_eq!(merged.solution_type, "S(2)");
+    assert_eq!(merged.losses.len(), 2);
+    assert_eq!(merged.impacts[0].rebounds, 1);
+    assert_eq!(merged.impacts[1].rebounds, 0);
+    assert!((merged.impacts[0].time - 0.40).abs() < 1e-9);
+    assert!((merged.impacts[1].time - 1.20).abs() < 1e-9);
+    assert_eq!(merged.single_pp[0], 800.0);
+
+    // The bounce on the other flank: a double-sided impact, kept.
+    let flip: Vec<f64> = time
+        .iter()
+        .zip(&force)
+        .map(|(&t, &f)| {
+            if (0.40..0.401).contains(&t) {
+                1000.0
+            } else {
+                f
+            }
+        })
+        .collect();
+    let mesh = MeshSignal::Force {
+        force: &flip,
+        threshold: 1e-3,
+    };
+    let d = classify(&time, mesh, None, &opts).unwrap();
+    assert_eq!(d.solution_type, "D(1)+S(1)");
+}
