@@ -270,9 +270,11 @@ fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     }
     for o in &a.over {
         match Axis::parse(o) {
-            Ok(x) if x.name == CASE_AXIS => return input(format!(
+            Ok(x) if x.name == CASE_AXIS => {
+                return input(format!(
                 "--over {o}: `{CASE_AXIS}` is the load-case axis; give the cases as --case A,B,…"
-            )),
+            ))
+            }
             Ok(x) => axes.push(x),
             Err(e) => return input(e.to_string()),
         }
