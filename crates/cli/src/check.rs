@@ -47,5 +47,49 @@ pub fn run(path: &Path) -> anyhow::Result<Outcome> {
         }
     }
     println!("{}", Bookkeeping::of(&model));
+    superelements(&model);
     Ok(Outcome::Ok)
+}
+
+/// Seed 001 issue 4: each flexible part's superelement (if its file is
+/// there) against the part's rigid-body values (Table 1).
+fn superelements(model: &clonk_model::Model) {
+    for p in &model.parts {
+        let Some(c) = p.component else { continue };
+        // A missing file is a note for `check`: the count above needs none.
+        match clonk_model::build::load_superelement(model, c) {
+            Err(e) => println!("note: {e}"),
+            Ok((file, se)) => {
+                let inv = &se.invariants;
+                let pi = inv.principal_inertia();
+                let mut table = [p.inertia[0][0], p.inertia[1][1], p.inertia[2][2]];
+                table.sort_by(f64::total_cmp);
+                let pct = |a: f64, b: f64| 100.0 * (a / b - 1.0);
+                println!(
+                    "superelement of part `{}` ({}, {} modes):",
+                    p.name,
+                    file.display(),
+                    se.modes()
+                );
+                println!(
+                    "  mass               {:.4} kg      part {:.4} kg ({:+.2} %)",
+                    inv.mass,
+                    p.mass,
+                    pct(inv.mass, p.mass)
+                );
+                println!(
+                    "  principal inertia  {:.4e} {:.4e} {:.4e} kg m^2   part {:.4e} {:.4e} {:.4e} ({:+.2} %, {:+.2} %, {:+.2} %)",
+                    pi[0],
+                    pi[1],
+                    pi[2],
+                    table[0],
+                    table[1],
+                    table[2],
+                    pct(pi[0], table[0]),
+                    pct(pi[1], table[1]),
+                    pct(pi[2], table[2])
+                );
+            }
+        }
+    }
 }

@@ -183,13 +183,13 @@ fn write_h5(
     f.set_attr("model", "name", s(&model.name))?;
     f.set_attr("model", "file", s(&path.display().to_string()))?;
     f.set_attr("model", "load_case", s(&built.case))?;
-    let nb = built.system.n_bodies();
-    let nc = clonk_mbd::Dae::sizes(&built.system).n_c;
+    let sizes = clonk_mbd::Dae::sizes(&built.system);
+    let (nv, nc) = (sizes.n_v, sizes.n_c);
     f.set_attr("model", "n_parts", Attr::I64(model.parts.len() as i64))?;
     f.set_attr("model", "n_joints", Attr::I64(model.joints.len() as i64))?;
     f.set_attr("model", "n_constraints", Attr::I64(nc as i64))?;
-    f.set_attr("model", "n_coordinates", Attr::I64(6 * nb as i64))?;
-    f.set_attr("model", "dof", Attr::I64(6 * nb as i64 - nc as i64))?;
+    f.set_attr("model", "n_coordinates", Attr::I64(nv as i64))?;
+    f.set_attr("model", "dof", Attr::I64(nv as i64 - nc as i64))?;
     let pn: Vec<&str> = model.parts.iter().map(|p| p.name.as_str()).collect();
     f.add_strings("model/part_names", &pn, "part names, in model order")?;
     let pm: Vec<f64> = model.parts.iter().map(|p| p.mass).collect();

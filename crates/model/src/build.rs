@@ -14,8 +14,13 @@
 //!   revolute or cylindrical joint that holds each gear); a `friction` with
 //!   `normal_from` becomes a [`clonk_gear::MeshFriction`] on the gear whose
 //!   bearing is the friction's joint.
-//! - Flexible components are refused with [`BuildError::Unsupported`]
-//!   naming the part (a later step adds superelements).
+//! - A part that carries a flexible component becomes a floating-frame
+//!   [`clonk_mbd::FlexibleBody`] from the component's superelement file
+//!   (`clonk reduce`, converted by [`crate::superelement`]); its frame is
+//!   the part frame, which is the component's mesh frame. A joint or force
+//!   on one of its markers with an `interface` gets a marker on that
+//!   superelement node (it moves and turns with the node's deformation);
+//!   other markers and plain part references sit on the floating frame.
 //!
 //! Sensors are read from `(t, q, v, v̇)` by [`Built::read_sensors_into`].
 
@@ -36,10 +41,11 @@ use clonk_mbd::law::TimeLaw;
 use clonk_mbd::marker::{MarkerId, MarkerState};
 use clonk_mbd::rotation::{Quat, M3, V3};
 use clonk_mbd::{
-    BodyId, IntegratorOptions, JointKind, PrescribedRotation, RigidBody, StepControl, System,
-    Wrench,
+    BodyId, FlexBodyId, FlexibleBody, IntegratorOptions, JointKind, PrescribedRotation, RigidBody,
+    StepControl, System, Wrench,
 };
 use clonk_mbd::{Dae, DaePoint};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 /// What can go wrong when building.
@@ -68,6 +74,14 @@ pub enum BuildError {
         item: String,
         #[source]
         source: clonk_gear::GearError,
+    },
+    /// A flexible component's superelement file is missing or unusable.
+    #[error("{at}: component `{component}`: {reason}")]
+    Superelement {
+        /// The `[[component]]` entry in the model file.
+        at: crate::model::Location,
+        component: String,
+        reason: String,
     },
 }
 
@@ -196,6 +210,28 @@ impl ForceElement for Shared {
     }
 }
 
+/// The solver body of a part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PartBody {
+    Rigid(BodyId),
+    Flexible(FlexBodyId),
+}
+
+/// A flexible part in the built system.
+#[derive(Debug, Clone)]
+pub struct FlexHandle {
+    /// Part name (also the body's name).
+    pub part: String,
+    /// Component name.
+    pub component: String,
+    /// The body.
+    pub body: FlexBodyId,
+    /// The superelement file it was built from.
+    pub file: PathBuf,
+    /// Kept modes.
+    pub modes: usize,
+}
+
 /// The mbd handles of one model joint.
 #[derive(Debug, Clone)]
 pub struct JointHandle {
@@ -207,9 +243,12 @@ pub struct JointHandle {
     pub marker_i: MarkerId,
     /// Marker on part `j`.
     pub marker_j: MarkerId,
-    /// Bodies of `i` and `j` (`None`: ground).
+    /// Rigid bodies of `i` and `j` (`None`: ground or a flexible part).
     pub body_i: Option<BodyId>,
     pub body_j: Option<BodyId>,
+    /// Bodies of `i` and `j`, rigid or flexible (`None`: ground).
+    pub frame_i: Option<PartBody>,
+    pub frame_j: Option<PartBody>,
 }
 
 /// How a sensor is read.
@@ -218,17 +257,27 @@ enum Probe {
     JointAngle(usize),
     JointRate(usize),
     JointAccel(usize),
-    /// Kinematics of a point on a body: (body, point in body axes from the
-    /// centre of mass, world direction or `None` for the magnitude).
+    /// Kinematics of a point on a rigid body: (frame, point in body axes
+    /// from the centre of mass, world direction or `None` for the
+    /// magnitude).
     Point {
-        body: BodyId,
+        frame: FrameRef,
         p_local: V3,
         dir: Option<V3>,
         order: u8,
     },
-    /// Rotation-rate kinematics of a body about a world direction.
+    /// Kinematics of a marker's origin (a point of a flexible part, which
+    /// may follow the deformation): marker, initial world position.
+    Marker {
+        marker: MarkerId,
+        p0: V3,
+        dir: Option<V3>,
+        order: u8,
+    },
+    /// Rotation-rate kinematics of a body (a flexible part's floating
+    /// frame) about a world direction.
     BodyAngular {
-        body: BodyId,
+        frame: FrameRef,
         dir: V3,
         order: u8,
     },
@@ -249,6 +298,15 @@ enum Probe {
         gear: usize,
         what: u8,
     },
+}
+
+/// Where a body's frame is in `q` and `v`, and its initial pose.
+#[derive(Debug, Clone, Copy)]
+struct FrameRef {
+    q_off: usize,
+    v_off: usize,
+    x0: V3,
+    r0: M3,
 }
 
 /// One output channel.
@@ -296,6 +354,10 @@ pub struct Built {
     pub sensors: Vec<SensorChannel>,
     /// Gear pairs in model order.
     pub gears: Vec<GearHandle>,
+    /// Body of each part, model order (`None`: ground).
+    pub parts: Vec<Option<PartBody>>,
+    /// Flexible parts in model order.
+    pub flexible: Vec<FlexHandle>,
     /// Load case name, duration (s), initial-state kind, output rate (Hz).
     pub case: String,
     pub duration: f64,
@@ -304,6 +366,13 @@ pub struct Built {
     /// Integrator settings of the case.
     pub integrator: IntegratorOptions,
     speeds: Vec<(usize, f64)>,
+}
+
+fn rigid(b: Option<PartBody>) -> Option<BodyId> {
+    match b {
+        Some(PartBody::Rigid(b)) => Some(b),
+        _ => None,
+    }
 }
 
 fn v3(a: [f64; 3]) -> V3 {
@@ -338,11 +407,12 @@ struct Ctx<'a> {
     model: &'a Model,
     sys: System,
     /// Body of each part (`None`: ground).
-    body: Vec<Option<BodyId>>,
+    body: Vec<Option<PartBody>>,
 }
 
 impl Ctx<'_> {
-    /// A marker on `part` at world point `p` with world orientation `o`.
+    /// A marker on `part` at world point `p` with world orientation `o`
+    /// (on a flexible part: on its floating frame).
     fn marker_at(
         &mut self,
         item: &str,
@@ -352,8 +422,69 @@ impl Ctx<'_> {
     ) -> Result<MarkerId, BuildError> {
         match self.body[part] {
             None => Ok(self.sys.ground_marker(p, o)),
-            Some(b) => mbd(item, self.sys.body_marker_world(b, p, o)),
+            Some(PartBody::Rigid(b)) => mbd(item, self.sys.body_marker_world(b, p, o)),
+            Some(PartBody::Flexible(b)) => {
+                let fb = self.sys.flexible_body(b);
+                let inv = fb.orientation.inverse();
+                let (pl, rl) = (inv * (p - fb.position), inv * o);
+                mbd(item, self.sys.flex_frame_marker(b, pl, rl))
+            }
         }
+    }
+
+    /// The superelement node a model marker sits on, if it is a marker
+    /// with an `interface` on a flexible part: (body, node name).
+    fn node_of(&self, m: MarkerRef) -> Option<(FlexBodyId, String)> {
+        let Some(PartBody::Flexible(b)) = self.body[m.part] else {
+            return None;
+        };
+        let k = m.marker?;
+        let iface = self.model.parts[m.part].markers[k].interface.clone()?;
+        Some((b, iface))
+    }
+
+    /// A marker for the model marker `m` with world orientation `o`: on the
+    /// superelement node if `m` sits on one (then at the node), else at the
+    /// world point `p`. Returns the marker and its world origin.
+    fn marker_on(
+        &mut self,
+        item: &str,
+        m: MarkerRef,
+        p: V3,
+        o: Quat,
+    ) -> Result<(MarkerId, V3), BuildError> {
+        let Some((b, node)) = self.node_of(m) else {
+            return Ok((self.marker_at(item, m.part, p, o)?, p));
+        };
+        let part = &self.model.parts[m.part];
+        let mk = &part.markers[m.marker.unwrap_or(0)];
+        let fb = self.sys.flexible_body(b);
+        let Some(nd) = fb.data.nodes.iter().find(|n| n.name == node) else {
+            let names: Vec<&str> = fb.data.nodes.iter().map(|n| n.name.as_str()).collect();
+            return Err(unsupported(
+                format!("marker `{}.{}`", part.name, mk.name),
+                format!(
+                    "its interface `{node}` is not a node of the superelement (it has {})",
+                    names.join(", ")
+                ),
+            ));
+        };
+        let off = (v3(nd.position) - v3(mk.at)).norm();
+        if off > NODE_TOLERANCE {
+            return Err(unsupported(
+                format!("marker `{}.{}`", part.name, mk.name),
+                format!(
+                    "it sits on interface `{node}`, but at {:?} m, {:.3} mm from the superelement's node at {:?} m (part frame = mesh frame); move the marker",
+                    mk.at,
+                    1e3 * off,
+                    nd.position
+                ),
+            ));
+        }
+        let pw = fb.position + fb.orientation * v3(nd.position);
+        let rl = fb.orientation.inverse() * o;
+        let id = mbd(item, self.sys.flex_node_marker(b, &node, rl))?;
+        Ok((id, pw))
     }
 
     /// World position of a model marker reference.
@@ -369,8 +500,116 @@ impl Ctx<'_> {
             o *= quat_of(&part.markers[k].rotation);
         }
         let p = self.point(m);
-        self.marker_at(item, m.part, p, o)
+        Ok(self.marker_on(item, m, p, o)?.0)
     }
+
+    /// Frame offsets and initial pose of a part's body.
+    fn frame(&self, b: PartBody) -> FrameRef {
+        match b {
+            PartBody::Rigid(b) => {
+                let (q_off, v_off) = self.sys.body_offsets(b);
+                let rb = self.sys.body(b);
+                FrameRef {
+                    q_off,
+                    v_off,
+                    x0: rb.position,
+                    r0: rb.orientation.to_rotation_matrix().into_inner(),
+                }
+            }
+            PartBody::Flexible(b) => {
+                let (q_off, v_off) = self.sys.flexible_body_offsets(b);
+                let fb = self.sys.flexible_body(b);
+                FrameRef {
+                    q_off,
+                    v_off,
+                    x0: fb.position,
+                    r0: fb.orientation.to_rotation_matrix().into_inner(),
+                }
+            }
+        }
+    }
+}
+
+/// How far a marker on an interface may be from the superelement's node
+/// (m): the model file's marker and the mesh must agree.
+const NODE_TOLERANCE: f64 = 1e-3;
+
+/// `a/b/../c` → `a/c` (lexically, for messages and commands).
+fn tidy(p: &std::path::Path) -> PathBuf {
+    use std::path::Component as C;
+    let mut out: Vec<C<'_>> = Vec::new();
+    for c in p.components() {
+        match (c, out.last()) {
+            (C::ParentDir, Some(C::Normal(_))) => {
+                out.pop();
+            }
+            (C::CurDir, _) => {}
+            _ => out.push(c),
+        }
+    }
+    out.iter().collect()
+}
+
+/// Reads the superelement of component `c` of `model` (the file named by
+/// its `superelement` key). Errors name the model file, the line of the
+/// `[[component]]` entry and the `clonk reduce` command that makes the file.
+pub fn load_superelement(
+    model: &Model,
+    c: usize,
+) -> Result<(PathBuf, clonk_cms::Superelement), BuildError> {
+    let comp = &model.components[c];
+    let err = |reason: String| BuildError::Superelement {
+        at: comp.declared.clone(),
+        component: comp.name.clone(),
+        reason,
+    };
+    let inline = tidy(&comp.source) == tidy(&model.source);
+    let how = |out: &std::path::Path| {
+        if inline {
+            format!(
+                "the component is inline in the model file; `clonk reduce` reads a component file, so move it to its own file and run `clonk reduce THAT.toml --out {}`",
+                out.display()
+            )
+        } else {
+            format!(
+                "make it with `clonk reduce {} --out {}`",
+                tidy(&comp.source).display(),
+                out.display()
+            )
+        }
+    };
+    let Some(path) = &comp.superelement else {
+        let dir = comp
+            .mesh
+            .as_ref()
+            .and_then(|m| m.parent().map(tidy))
+            .unwrap_or_default();
+        let out = dir.join(format!("{}.se.h5", comp.name));
+        return Err(err(format!(
+            "no `superelement` file is named, so the flexible part cannot be built; {}, and add `superelement = \"...\"` to the component",
+            how(&out)
+        )));
+    };
+    let shown = tidy(path);
+    if !path.exists() {
+        return Err(err(format!(
+            "superelement file {} does not exist; {}",
+            shown.display(),
+            how(&shown)
+        )));
+    }
+    let se = clonk_cms::io::read(path).map_err(|e| err(e.to_string()))?;
+    if let Some(n) = comp.modes.count {
+        if se.modes() != n {
+            return Err(err(format!(
+                "superelement file {} has {} modes, the component keeps {n}; reduce it again ({})",
+                shown.display(),
+                se.modes(),
+                how(&shown)
+            )));
+        }
+    }
+    Ok((path.clone(), se))
 }
 
 /// Builds the system of `model` for load case `case`.
@@ -393,25 +632,41 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
         body: vec![None; model.parts.len()],
     };
     // Bodies.
+    let mut flexible = Vec::new();
     for (pi, p) in model.parts.iter().enumerate() {
         if p.ground {
             continue;
         }
+        let item = format!("part `{}`", p.name);
         if let Some(c) = p.component {
-            return Err(unsupported(
-                format!("part `{}`", p.name),
-                format!(
-                    "it carries the flexible component `{}`; superelements are not mapped yet",
-                    model.components[c].name
-                ),
-            ));
+            let (file, se) = load_superelement(model, c)?;
+            let comp = &model.components[c];
+            let data = crate::superelement::modal_body_data(&se, &p.name).map_err(|e| {
+                BuildError::Superelement {
+                    at: comp.declared.clone(),
+                    component: comp.name.clone(),
+                    reason: format!("{}: {e}", tidy(&file).display()),
+                }
+            })?;
+            let modes = data.n_modes();
+            let fb = FlexibleBody::new(data).at(v3(p.position), quat_of(&p.rotation));
+            let id = mbd(&item, cx.sys.add_flexible_body(fb))?;
+            cx.body[pi] = Some(PartBody::Flexible(id));
+            flexible.push(FlexHandle {
+                part: p.name.clone(),
+                component: comp.name.clone(),
+                body: id,
+                file,
+                modes,
+            });
+            continue;
         }
         let r = m3(&p.rotation);
         let cm = v3(p.position) + r * v3(p.cm);
         let mut b = RigidBody::new(&p.name, p.mass, [1.0, 1.0, 1.0]).at(cm, quat_of(&p.rotation));
         b.inertia = m3(&p.inertia);
-        let id = mbd(&format!("part `{}`", p.name), cx.sys.add_body(b))?;
-        cx.body[pi] = Some(id);
+        let id = mbd(&item, cx.sys.add_body(b))?;
+        cx.body[pi] = Some(PartBody::Rigid(id));
     }
     // Joints.
     let mut joints = Vec::new();
@@ -434,8 +689,15 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
                 (f, f)
             }
         };
-        let mi = cx.marker_at(&item, j.i.part, at, oi)?;
-        let mj = cx.marker_at(&item, j.j.part, at, oj)?;
+        // A marker on a superelement node sits at the node; its partner
+        // goes there too.
+        let (mi, mj) = if cx.node_of(j.i).is_some() {
+            let (mi, p) = cx.marker_on(&item, j.i, at, oi)?;
+            (mi, cx.marker_on(&item, j.j, p, oj)?.0)
+        } else {
+            let (mj, p) = cx.marker_on(&item, j.j, at, oj)?;
+            (cx.marker_on(&item, j.i, p, oi)?.0, mj)
+        };
         let kind = match j.kind {
             FileJointKind::Fixed => JointKind::Fixed,
             FileJointKind::Revolute => JointKind::Revolute,
@@ -452,8 +714,10 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
             kind: j.kind,
             marker_i: mi,
             marker_j: mj,
-            body_i: cx.body[j.i.part],
-            body_j: cx.body[j.j.part],
+            body_i: rigid(cx.body[j.i.part]),
+            body_j: rigid(cx.body[j.j.part]),
+            frame_i: cx.body[j.i.part],
+            frame_j: cx.body[j.j.part],
         });
     }
     for c in &model.couplers {
@@ -554,7 +818,7 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
                 let (q0, _) = cx.sys.initial_state();
                 let r0 = cx
                     .sys
-                    .marker_state(ms[0], &q0, &vec![0.0; 6 * cx.sys.n_bodies()])
+                    .marker_state(ms[0], &q0, &vec![0.0; cx.sys.sizes().n_v])
                     .pose
                     .r;
                 let lf = LawFn {
@@ -766,22 +1030,36 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
                 let Some(body) = cx.body[m.part] else {
                     return Err(unsupported(item, "a kinematic sensor on the ground"));
                 };
-                let b = cx.sys.body(body);
-                let p_local = b.orientation.inverse() * (cx.point(*m) - b.position);
                 let order = match q {
                     SensorQuantity::Displacement => 0,
                     SensorQuantity::Velocity => 1,
                     _ => 2,
                 };
-                (
-                    Probe::Point {
-                        body,
-                        p_local,
-                        dir: s.direction.map(v3),
-                        order,
-                    },
-                    model.parts[m.part].name.clone(),
-                )
+                let dir = s.direction.map(v3);
+                let probe = match body {
+                    PartBody::Rigid(b) => {
+                        let rb = cx.sys.body(b);
+                        let p_local = rb.orientation.inverse() * (cx.point(*m) - rb.position);
+                        Probe::Point {
+                            frame: cx.frame(body),
+                            p_local,
+                            dir,
+                            order,
+                        }
+                    }
+                    PartBody::Flexible(_) => {
+                        let marker = cx.marker_ref(&item, *m)?;
+                        let (q0, v0) = cx.sys.initial_state();
+                        let p0 = cx.sys.marker_state(marker, &q0, &v0).pose.p;
+                        Probe::Marker {
+                            marker,
+                            p0,
+                            dir,
+                            order,
+                        }
+                    }
+                };
+                (probe, model.parts[m.part].name.clone())
             }
             (
                 SensorTarget::Marker(m),
@@ -798,7 +1076,7 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
                 };
                 (
                     Probe::BodyAngular {
-                        body,
+                        frame: cx.frame(body),
                         dir: v3(d).normalize(),
                         order: if q == SensorQuantity::AngularVelocity {
                             1
@@ -873,6 +1151,8 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
         joints,
         sensors,
         gears,
+        parts: cx.body,
+        flexible,
         case: lc.name.clone(),
         duration: lc.duration,
         initial_kind: lc.initial,
@@ -972,6 +1252,13 @@ fn gear_mesh(g: &GearPair) -> Result<GearMesh, BuildError> {
     GearMesh::from_iso(&iso, variation, 0.0, Default::default(), law).map_err(gear)
 }
 
+fn project(val: V3, dir: &Option<V3>) -> f64 {
+    match dir {
+        Some(d) => val.dot(&d.normalize()),
+        None => val.norm(),
+    }
+}
+
 fn quantity_name(q: SensorQuantity) -> (&'static str, &'static str) {
     match q {
         SensorQuantity::Angle => ("angle", "rad"),
@@ -1020,29 +1307,40 @@ impl Built {
         (si.omega - sj.omega).dot(&sj.pose.axis(2))
     }
 
-    fn body_alpha_world(&self, b: Option<BodyId>, q: &[f64], vdot: &[f64]) -> V3 {
+    /// `(q offset, v offset)` of a part's body frame.
+    fn offsets(&self, b: PartBody) -> (usize, usize) {
+        match b {
+            PartBody::Rigid(b) => self.system.body_offsets(b),
+            PartBody::Flexible(b) => self.system.flexible_body_offsets(b),
+        }
+    }
+
+    fn body_alpha_world(&self, b: Option<PartBody>, q: &[f64], vdot: &[f64]) -> V3 {
         match b {
             None => V3::zeros(),
             Some(b) => {
-                let o = 6 * b.0;
-                self.system.body_rotation(b, q) * V3::new(vdot[o + 3], vdot[o + 4], vdot[o + 5])
+                let (qo, o) = self.offsets(b);
+                clonk_mbd::marker::body_rotation(q, qo)
+                    * V3::new(vdot[o + 3], vdot[o + 4], vdot[o + 5])
             }
         }
     }
 
     /// Acceleration of joint `j`'s coordinate (rad/s²); the term from the
-    /// axis turning with part j is left out (zero on a grounded bearing).
+    /// axis turning with part j is left out (zero on a grounded bearing),
+    /// and so is the deformation rate of a flexible part's node.
     pub fn joint_acceleration(&self, j: usize, q: &[f64], v: &[f64], vdot: &[f64]) -> f64 {
         let h = &self.joints[j];
         let sj = self.system.marker_state(h.marker_j, q, v);
-        let a = self.body_alpha_world(h.body_i, q, vdot) - self.body_alpha_world(h.body_j, q, vdot);
+        let a =
+            self.body_alpha_world(h.frame_i, q, vdot) - self.body_alpha_world(h.frame_j, q, vdot);
         a.dot(&sj.pose.axis(2))
     }
 
     /// Joint rates of every single-coordinate joint, as a linear map of
     /// `v` at configuration `q`: row per joint (`None` for other joints).
     pub fn joint_rate_rows(&self, q: &[f64]) -> Vec<Option<Vec<f64>>> {
-        let nv = 6 * self.system.n_bodies();
+        let nv = self.system.sizes().n_v;
         let zero = vec![0.0; nv];
         self.joints
             .iter()
@@ -1071,6 +1369,27 @@ impl Built {
         el.evaluate(&s)
     }
 
+    /// Acceleration of a marker's origin (world): the velocity `J(q) v` is
+    /// linear in `v`, so `J v̇` is one difference; `(∂J v/∂q) q̇` is a
+    /// central difference along the retraction `q ⊕ ±h v`.
+    fn marker_acceleration(&self, m: MarkerId, q: &[f64], v: &[f64], vdot: &[f64]) -> V3 {
+        let vel = |q: &[f64], v: &[f64]| self.system.marker_state(m, q, v).vel;
+        let base = vel(q, v);
+        let vv: Vec<f64> = v.iter().zip(vdot).map(|(a, b)| a + b).collect();
+        let jvdot = vel(q, &vv) - base;
+        let vmax = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        if vmax == 0.0 {
+            return jvdot;
+        }
+        let h = 1e-6 / vmax;
+        let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+        let dv: Vec<f64> = v.iter().map(|x| x * h).collect();
+        self.system.retract_into(q, &dv, &mut qp);
+        let dv: Vec<f64> = v.iter().map(|x| -x * h).collect();
+        self.system.retract_into(q, &dv, &mut qm);
+        jvdot + (vel(&qp, v) - vel(&qm, v)) / (2.0 * h)
+    }
+
     /// Reads every sensor at `(t, q, v, v̇)` into `out` (model order).
     pub fn read_sensors_into(&self, t: f64, q: &[f64], v: &[f64], vdot: &[f64], out: &mut [f64]) {
         for (k, s) in self.sensors.iter().enumerate() {
@@ -1084,21 +1403,17 @@ impl Built {
             Probe::JointRate(j) => self.joint_rate(*j, q, v),
             Probe::JointAccel(j) => self.joint_acceleration(*j, q, v, vdot),
             Probe::Point {
-                body,
+                frame,
                 p_local,
                 dir,
                 order,
             } => {
-                let o = 6 * body.0;
-                let r = self.system.body_rotation(*body, q);
+                let (qo, o) = (frame.q_off, frame.v_off);
+                let r = clonk_mbd::marker::body_rotation(q, qo);
                 let rp = r * p_local;
                 let w = r * V3::new(v[o + 3], v[o + 4], v[o + 5]);
                 let val = match order {
-                    0 => {
-                        V3::new(q[7 * body.0], q[7 * body.0 + 1], q[7 * body.0 + 2]) + rp
-                            - self.system.body(*body).position
-                            - self.system.body(*body).orientation * p_local
-                    }
+                    0 => V3::new(q[qo], q[qo + 1], q[qo + 2]) + rp - frame.x0 - frame.r0 * p_local,
                     1 => V3::new(v[o], v[o + 1], v[o + 2]) + w.cross(&rp),
                     _ => {
                         let al = r * V3::new(vdot[o + 3], vdot[o + 4], vdot[o + 5]);
@@ -1107,14 +1422,24 @@ impl Built {
                             + w.cross(&w.cross(&rp))
                     }
                 };
-                match dir {
-                    Some(d) => val.dot(&v3([d.x, d.y, d.z]).normalize()),
-                    None => val.norm(),
-                }
+                project(val, dir)
             }
-            Probe::BodyAngular { body, dir, order } => {
-                let o = 6 * body.0;
-                let r = self.system.body_rotation(*body, q);
+            Probe::Marker {
+                marker,
+                p0,
+                dir,
+                order,
+            } => {
+                let val = match order {
+                    0 => self.system.marker_state(*marker, q, v).pose.p - p0,
+                    1 => self.system.marker_state(*marker, q, v).vel,
+                    _ => self.marker_acceleration(*marker, q, v, vdot),
+                };
+                project(val, dir)
+            }
+            Probe::BodyAngular { frame, dir, order } => {
+                let o = frame.v_off;
+                let r = clonk_mbd::marker::body_rotation(q, frame.q_off);
                 let src = if *order == 1 { v } else { vdot };
                 (r * V3::new(src[o + 3], src[o + 4], src[o + 5])).dot(dir)
             }
@@ -1175,6 +1500,12 @@ impl Built {
                 for eps in [1e-1, 1e-2, 1e-3] {
                     let soft = Anchored {
                         sys,
+                        frames: self
+                            .parts
+                            .iter()
+                            .flatten()
+                            .map(|b| self.offsets(*b))
+                            .collect(),
                         q0: q.clone(),
                         eps: eps * kmax,
                     };
@@ -1205,11 +1536,13 @@ impl Built {
             InitialState::Assembled | InitialState::Given => {
                 for &(j, w) in &self.speeds {
                     let h = &self.joints[j];
-                    if let Some(b) = h.body_i {
+                    if let Some(b) = h.frame_i {
+                        let (qo, vo) = self.offsets(b);
                         let sj = sys.marker_state(h.marker_j, &q, &v);
-                        let om = sys.body_rotation(b, &q).transpose() * (sj.pose.axis(2) * w);
+                        let r = clonk_mbd::marker::body_rotation(&q, qo);
+                        let om = r.transpose() * (sj.pose.axis(2) * w);
                         for k in 0..3 {
-                            v[6 * b.0 + 3 + k] += om[k];
+                            v[vo + 3 + k] += om[k];
                         }
                     }
                 }
@@ -1256,6 +1589,8 @@ impl Built {
 /// (positions in world, rotations as `log(R₀ᵀ R)` in body axes).
 struct Anchored<'a> {
     sys: &'a System,
+    /// `(q offset, v offset)` of every body frame, rigid and flexible.
+    frames: Vec<(usize, usize)>,
     q0: Vec<f64>,
     eps: f64,
 }
@@ -1269,8 +1604,7 @@ impl Dae for Anchored<'_> {
     }
     fn residual_into(&self, x: &DaePoint<'_>, r: &mut [f64]) {
         self.sys.residual_into(x, r);
-        for b in 0..self.sys.n_bodies() {
-            let (o, ov) = (7 * b, 6 * b);
+        for &(o, ov) in &self.frames {
             for k in 0..3 {
                 r[ov + k] += self.eps * (x.q[o + k] - self.q0[o + k]);
             }

@@ -23,6 +23,7 @@ pub mod params;
 pub mod quantity;
 pub mod run;
 pub mod spec;
+pub mod superelement;
 pub mod units;
 pub mod validate;
 

@@ -153,7 +153,30 @@ pub struct Component {
     pub clamp: Vec<String>,
     /// Output node sets: (name, node set).
     pub outputs: Vec<(String, String)>,
+    /// The superelement file written by `clonk reduce` (resolved against
+    /// the file that names it; a `superelement` key in the model's
+    /// `[[component]]` entry overrides the component file's).
     pub superelement: Option<PathBuf>,
+    /// Where the `[[component]]` entry is, in the model file (for messages).
+    pub declared: Location,
+}
+
+/// A line of a file, for messages (`file:line`).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Location {
+    pub file: PathBuf,
+    /// 1-based line; 0 when unknown.
+    pub line: usize,
+}
+
+impl std::fmt::Display for Location {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.line > 0 {
+            write!(f, "{}:{}", self.file.display(), self.line)
+        } else {
+            write!(f, "{}", self.file.display())
+        }
+    }
 }
 
 /// Gear pair data in SI (angles in rad, lengths in m).

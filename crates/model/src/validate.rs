@@ -617,6 +617,10 @@ impl Validator {
                 .superelement
                 .as_ref()
                 .map(|m| relative(&src.path, m.get_ref())),
+            declared: Location {
+                file: src.path.clone(),
+                line: src.line_col(name.span().start).0,
+            },
         }
     }
 
@@ -859,6 +863,13 @@ impl Validator {
                             comp.modes =
                                 self.modes(src, &item("component", &c.name), &c.name.span(), m);
                         }
+                        if let Some(se) = &c.superelement {
+                            comp.superelement = Some(relative(&src.path, se.get_ref()));
+                        }
+                        comp.declared = Location {
+                            file: src.path.clone(),
+                            line: src.line_col(c.name.span().start).0,
+                        };
                         comp
                     }
                     Err(e) => {
@@ -886,6 +897,10 @@ impl Validator {
                             clamp: vec![],
                             outputs: vec![],
                             superelement: None,
+                            declared: Location {
+                                file: src.path.clone(),
+                                line: src.line_col(c.name.span().start).0,
+                            },
                         }
                     }
                 }
