@@ -103,14 +103,54 @@ duration = "0.1 s"
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The driveline's tubes need their superelement files (`clonk reduce`,
+/// not committed). Without them the build stops at the first tube with the
+/// model file and line of its `[[component]]` entry and the command that
+/// makes the file; with them (made locally) the three tubes are built with
+/// seed 001 Table 3's mode counts.
 #[test]
-fn flexible_component_is_refused_by_name() {
-    let m = clonk_model::load(&repo().join("models/three_piece_driveline.toml")).unwrap();
-    let e = clonk_model::build(&m, "tip_in").unwrap_err().to_string();
-    assert!(
-        e.contains("part `front_tube`") && e.contains("flexible component"),
-        "{e}"
-    );
+fn driveline_tubes_need_their_superelement_files() {
+    let path = repo().join("models/three_piece_driveline.toml");
+    let m = clonk_model::load(&path).unwrap();
+    let have = ["front", "middle", "rear"]
+        .iter()
+        .all(|t| repo().join(format!("meshes/{t}_tube.se.h5")).exists());
+    match clonk_model::build(&m, "tip_in") {
+        Ok(b) => {
+            assert!(have, "built without the superelement files");
+            let modes: Vec<usize> = b.flexible.iter().map(|f| f.modes).collect();
+            assert_eq!(modes, vec![91, 60, 85]);
+        }
+        Err(e) => {
+            let e = e.to_string();
+            let text = std::fs::read_to_string(&path).unwrap();
+            let line = text
+                .lines()
+                .position(|l| l == "name = \"front_tube\"")
+                .map(|k| k + 1)
+                .unwrap();
+            let line = text
+                .lines()
+                .enumerate()
+                .skip(line)
+                .find(|(_, l)| *l == "name = \"front_tube\"");
+            assert!(!have || !e.contains("does not exist"), "{e}");
+            assert!(
+                e.contains(&format!(
+                    "three_piece_driveline.toml:{}:",
+                    line.unwrap().0 + 1
+                )),
+                "{e}"
+            );
+            assert!(e.contains("component `front_tube`"), "{e}");
+            assert!(
+                e.contains("clonk reduce")
+                    && e.contains("models/front_tube.toml --out")
+                    && e.contains("meshes/front_tube.se.h5"),
+                "{e}"
+            );
+        }
+    }
 }
 
 #[test]
