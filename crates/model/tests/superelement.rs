@@ -28,6 +28,8 @@
 //!    form resolves the degenerate pairs of the axisymmetric tube to
 //!    ~1e-7 (measured worst 7.7e-8, the others ≤ 2e-8; single modes 1e-10).
 
+#![allow(clippy::needless_range_loop)] // mode, component and node indices run together
+
 use clonk_cms::{add_ring_interface, reduce, ModeSelection, ReduceOptions, Superelement};
 use clonk_fem::{Assembly, Material, ShellModel, ShellSection};
 use clonk_mbd::rotation::{Quat, V3};
