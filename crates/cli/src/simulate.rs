@@ -229,10 +229,15 @@ fn write_h5(
     let ne = out.events.len();
     let et: Vec<f64> = out.events.iter().map(|e| e.t).collect();
     f.add_f64("run/events/time", &et, &[ne], "s", "event instants")?;
+    // An empty string dataset cannot be stored; a run without events
+    // (no contact change, e.g. a release that never crosses the lash)
+    // has the numeric datasets with e = 0 and no string datasets.
     let ek: Vec<&str> = out.events.iter().map(|e| e.kind).collect();
-    f.add_strings("run/events/kind", &ek, "event kinds")?;
     let el: Vec<&str> = out.events.iter().map(|e| e.element.as_str()).collect();
-    f.add_strings("run/events/element", &el, "model element of each event")?;
+    if ne > 0 {
+        f.add_strings("run/events/kind", &ek, "event kinds")?;
+        f.add_strings("run/events/element", &el, "model element of each event")?;
+    }
     let ev: Vec<f64> = out.events.iter().map(|e| e.value).collect();
     f.add_f64(
         "run/events/value",
@@ -242,7 +247,9 @@ fn write_h5(
         "event magnitude (impact: approach speed)",
     )?;
     let eu: Vec<&str> = out.events.iter().map(|e| e.unit).collect();
-    f.add_strings("run/events/value_unit", &eu, "unit of each event value")?;
+    if ne > 0 {
+        f.add_strings("run/events/value_unit", &eu, "unit of each event value")?;
+    }
     let st = &out.stats;
     for (name, v, d) in [
         ("steps", st.steps, "accepted steps"),

@@ -56,6 +56,32 @@ fn simulate_run9_writes_run_file_with_an_impact() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Seed 000 Table 1: Case 1 Run 1 (released torque −158.8 N m) does not
+/// clunk, so its run log holds no impact; the run file is still written,
+/// with an empty event log (docs/hdf5-schema.md: e = 0).
+#[test]
+fn simulate_without_events_writes_an_empty_log() {
+    let dir = std::env::temp_dir().join(format!("clonk_sim_run1_{}", std::process::id()));
+    let out = clonk()
+        .args(["simulate", "--case", "run1", "--out"])
+        .arg(&dir)
+        .arg(repo().join("models/clunk_rig_case1.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let f = clonk_signal::h5::H5File::read(&dir.join("run.h5")).unwrap();
+    let (t, _) = f.f64("run/time").unwrap();
+    assert!((t[t.len() - 1] - 2.0).abs() < 1e-9);
+    let kinds = f.strings("run/events/kind").unwrap_or_default();
+    assert!(!kinds.iter().any(|k| k == "impact"), "{kinds:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn unknown_case_is_bad_input() {
     let out = clonk()
