@@ -88,8 +88,8 @@ fn table4_cells_run8_and_run10() {
     // the 20 ms window sits well inside the gap.
     let gap = t.metric("impact_gap_min").unwrap();
     let bounce = t.metric("rebound_gap_max").unwrap();
-    for r in 0..4 {
-        assert!(bounce[r] < 5e-3, "row {r}: rebound gap {} s", bounce[r]);
+    for (r, b) in bounce.iter().enumerate().take(4) {
+        assert!(*b < 5e-3, "row {r}: rebound gap {b} s");
     }
     // Run 10 at 2°: D(1) = two impacts ~0.15 s apart (seed 000 conclusion).
     assert!(
