@@ -32,13 +32,15 @@ fn eigen_json_gives_table3_mode1() {
     assert!((z / 0.0372 - 1.0).abs() < 0.10, "{z}");
 }
 
-#[test]
-fn simulate_run9_writes_run_file_with_an_impact() {
-    let dir = std::env::temp_dir().join(format!("clonk_sim_{}", std::process::id()));
+/// `clonk simulate --case CASE` of `model` into a fresh directory; asserts
+/// exit 0 and a run to the case duration (2 s); returns the directory and
+/// the run file.
+fn simulate(case: &str, model: &str) -> (std::path::PathBuf, clonk_signal::h5::H5File) {
+    let dir = std::env::temp_dir().join(format!("clonk_sim_{case}_{}", std::process::id()));
     let out = clonk()
-        .args(["simulate", "--case", "run9", "--out"])
+        .args(["simulate", "--case", case, "--out"])
         .arg(&dir)
-        .arg(repo().join("models/clunk_rig_case2.toml"))
+        .arg(repo().join(model))
         .output()
         .unwrap();
     assert_eq!(
@@ -50,6 +52,12 @@ fn simulate_run9_writes_run_file_with_an_impact() {
     let f = clonk_signal::h5::H5File::read(&dir.join("run.h5")).unwrap();
     let (t, _) = f.f64("run/time").unwrap();
     assert!((t[t.len() - 1] - 2.0).abs() < 1e-9);
+    (dir, f)
+}
+
+#[test]
+fn simulate_run9_writes_run_file_with_an_impact() {
+    let (dir, f) = simulate("run9", "models/clunk_rig_case2.toml");
     let kinds = f.strings("run/events/kind").unwrap();
     assert!(kinds.iter().any(|k| k == "impact"));
     assert!(dir.join("run.png").exists());
@@ -61,22 +69,7 @@ fn simulate_run9_writes_run_file_with_an_impact() {
 /// with an empty event log (docs/hdf5-schema.md: e = 0).
 #[test]
 fn simulate_without_events_writes_an_empty_log() {
-    let dir = std::env::temp_dir().join(format!("clonk_sim_run1_{}", std::process::id()));
-    let out = clonk()
-        .args(["simulate", "--case", "run1", "--out"])
-        .arg(&dir)
-        .arg(repo().join("models/clunk_rig_case1.toml"))
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let f = clonk_signal::h5::H5File::read(&dir.join("run.h5")).unwrap();
-    let (t, _) = f.f64("run/time").unwrap();
-    assert!((t[t.len() - 1] - 2.0).abs() < 1e-9);
+    let (dir, f) = simulate("run1", "models/clunk_rig_case1.toml");
     let kinds = f.strings("run/events/kind").unwrap_or_default();
     assert!(!kinds.iter().any(|k| k == "impact"), "{kinds:?}");
     std::fs::remove_dir_all(&dir).ok();

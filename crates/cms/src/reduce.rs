@@ -647,23 +647,29 @@ fn residual_inertia_vectors(
     );
     let mut x = llt.solve(&load);
     let mut mx = Mat::<f64>::zeros(ni, nb);
+    // M_II Φ_IN and the factor of the normal modes' Gram (≈ I; solved
+    // exactly for safety), formed once for the three projections below.
+    let mut mphi = Mat::<f64>::zeros(ni, phi_in.ncols());
+    sparse_dense_matmul(
+        mphi.as_mut(),
+        Accum::Replace,
+        m_ii.as_ref(),
+        phi_in.as_ref(),
+        1.0,
+        Par::Seq,
+    );
+    let gram_llt = symmetrise(&(phi_in.transpose() * &mphi))
+        .llt(Side::Lower)
+        .ok();
     let project_out = |x: &mut Mat<f64>| {
         if phi_in.ncols() == 0 {
             return;
         }
-        let mut mphi = Mat::<f64>::zeros(ni, phi_in.ncols());
-        sparse_dense_matmul(
-            mphi.as_mut(),
-            Accum::Replace,
-            m_ii.as_ref(),
-            phi_in.as_ref(),
-            1.0,
-            Par::Seq,
-        );
-        // Gram of the normal modes (≈ I; solved exactly for safety).
-        let g = symmetrise(&(phi_in.transpose() * &mphi));
         let c = mphi.transpose() * &*x;
-        let coef = g.llt(Side::Lower).map(|l| l.solve(&c)).unwrap_or(c);
+        let coef = match &gram_llt {
+            Some(l) => l.solve(&c),
+            None => c,
+        };
         *x = &*x - phi_in * &coef;
     };
     project_out(&mut x);
