@@ -50,6 +50,7 @@ d3 = unit([math.cos(a3y) * math.cos(a3z), math.cos(a3y) * math.sin(a3z), -math.s
 dx = [1.0, 0.0, 0.0]
 
 L1, L2, L3 = 0.589, 0.432, 0.574  # data sheet, L from mass
+R1, R2, R3 = 0.03862, 0.03672, 0.03680  # data sheet, mean radius from Ixx
 
 pos = {}
 # Gearbox (assumption: a countershaft gearbox 0.62 m long, countershaft
@@ -148,9 +149,9 @@ parts = [
     ("right_half_shaft", 32, "Right half-shaft", 11.44, [0.89, 1.49e-2, 0.89], None),
 ]
 tubes = {
-    "front_tube": ("front_tube", L1),
-    "middle_tube": ("middle_tube", L2),
-    "rear_tube": ("rear_tube", L3),
+    "front_tube": ("front_tube", L1, R1),
+    "middle_tube": ("middle_tube", L2, R2),
+    "rear_tube": ("rear_tube", L3, R3),
 }
 
 out = []
@@ -195,7 +196,7 @@ for name, ref, desc, m, I, r in parts:
     if rl:
         w(rl)
     if name in tubes:
-        comp, L = tubes[name]
+        comp, L, R = tubes[name]
         w(f"cm = [{L / 2:.4f}, 0, 0]  # provenance: derived, mid-length of the tube (L from mass, data sheet)")
         w(f'component = "{comp}"')
         w("[[part.marker]]")
@@ -206,6 +207,10 @@ for name, ref, desc, m, I, r in parts:
         w('name = "end_b"')
         w(f"at = [{L:.4f}, 0, 0]  # provenance: data sheet tube length (L from mass)")
         w('interface = "end_b"')
+        w("[[part.marker]]")
+        w('name = "mid"')
+        w(f"at = [{L / 2:.4f}, {R:.5f}, 0]  # provenance: the component's output node `mid` (wall at mid-span on +y: data-sheet L/2, R)")
+        w('interface = "mid"')
     w("")
 
 for name, ref in [("left_vehicle_inertia", 33), ("right_vehicle_inertia", 34)]:
@@ -357,6 +362,9 @@ sensors = [
     ("front_tube_lateral", "acceleration", 'at = "front_tube.end_b"', [0, 1, 0]),
     ("middle_tube_lateral", "acceleration", 'at = "middle_tube.end_b"', [0, 1, 0]),
     ("rear_tube_lateral", "acceleration", 'at = "rear_tube.end_b"', [0, 1, 0]),
+    ("front_tube_wall", "acceleration", 'at = "front_tube.mid"', [0, 1, 0]),
+    ("middle_tube_wall", "acceleration", 'at = "middle_tube.mid"', [0, 1, 0]),
+    ("rear_tube_wall", "acceleration", 'at = "rear_tube.mid"', [0, 1, 0]),
     ("crown_wheel_speed", "angular_velocity", 'joint = "crown_bearing"', None),
 ]
 for name, q, where, d in sensors:

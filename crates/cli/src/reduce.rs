@@ -74,6 +74,18 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
     };
     let mut opts = ReduceOptions::new(&sc.name, sc.masters.clone(), selection);
     opts.damping = comp.damping;
+    opts.outputs = sc.outputs.iter().map(|(n, i, _)| (n.clone(), *i)).collect();
+    for (n, i, d) in &sc.outputs {
+        let x = sc.model.mesh.nodes[*i];
+        println!(
+            "output {n}: node {} at ({:.2}, {:.2}, {:.2}) mm, {:.2} mm from the requested point",
+            sc.model.mesh.node_ids.get(*i).copied().unwrap_or(*i as u64),
+            1e3 * x[0],
+            1e3 * x[1],
+            1e3 * x[2],
+            1e3 * d
+        );
+    }
     let (se, stats) = match reduce(&sc.model, &opts) {
         Ok(r) => r,
         Err(e) => {
@@ -147,6 +159,17 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
         stats.projection.as_secs_f64(),
         stats.invariants.as_secs_f64(),
         t0.elapsed().as_secs_f64()
+    );
+    let es = &stats.eigen_stats;
+    println!(
+        "  eigen work       {} factorisations ({} for the Sturm bracket of the count) {:.2} s, {} Lanczos runs, {} block steps, {} operator columns (solves {:.2} s)",
+        es.factorizations,
+        es.bracket_factorizations,
+        es.factor_time.as_secs_f64(),
+        es.runs,
+        es.block_steps,
+        es.operator_columns,
+        es.solve_time.as_secs_f64()
     );
     println!("  wrote            {}", a.out.display());
     Ok(Outcome::Ok)

@@ -72,9 +72,26 @@ pub fn run(path: &Path, case: &str, out_dir: &Path) -> anyhow::Result<Outcome> {
             .unwrap(),
     );
     let duration = built.duration;
+    // Without a terminal (a log file, a batch job) the bar is hidden: a
+    // line every 5 % of the simulated time says how far the run is.
+    let logged = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let wall0 = std::time::Instant::now();
+    let mut next_line = 0.05;
     let out = clonk_model::run::run_transient(&mut built, &init, &mut |t| {
         bar.set_position((1000.0 * t / duration) as u64);
         bar.set_message(format!("{t:.4}"));
+        let frac = t / duration;
+        if logged && frac >= next_line {
+            let w = wall0.elapsed().as_secs_f64();
+            eprintln!(
+                "progress: t = {t:.5} s ({:.0} %), {w:.1} s wall, about {:.0} s to go",
+                100.0 * frac,
+                w * (1.0 - frac) / frac.max(1e-9)
+            );
+            while next_line <= frac {
+                next_line += 0.05;
+            }
+        }
     })?;
     bar.finish_and_clear();
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;

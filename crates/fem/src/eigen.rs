@@ -101,6 +101,12 @@ pub struct EigenOptions {
     pub initial_shift: Option<f64>,
     /// Largest number of Lanczos runs (shifts) before giving up.
     pub max_runs: usize,
+    /// Modes to converge per Lanczos run before moving the shift up to the
+    /// new frontier. The cost of full reorthogonalisation grows with the
+    /// square of the basis, so many short runs at rising shifts (one
+    /// factorisation each) beat one long run that must converge the modes
+    /// far from its shift.
+    pub modes_per_run: usize,
 }
 
 impl Default for EigenOptions {
@@ -111,7 +117,8 @@ impl Default for EigenOptions {
             block_size: 3,
             max_basis: 300,
             initial_shift: None,
-            max_runs: 40,
+            max_runs: 60,
+            modes_per_run: 24,
         }
     }
 }
@@ -130,6 +137,8 @@ impl EigenOptions {
 pub struct EigenStats {
     /// Numeric LDLᵀ factorisations (Lanczos shifts, Sturm checks, retries).
     pub factorizations: usize,
+    /// Of these, the Sturm counts that bracketed the bound of `Want::First`.
+    pub bracket_factorizations: usize,
     /// Lanczos runs (one per shift used for iteration).
     pub runs: usize,
     /// Block Lanczos steps over all runs.
@@ -142,6 +151,10 @@ pub struct EigenStats {
     pub sturm_count: usize,
     /// The bound at which the Sturm count was taken (rad²/s²).
     pub sturm_bound: f64,
+    /// Time in numeric factorisations (and their solve checks).
+    pub factor_time: Duration,
+    /// Time in solves with the factors (the operator).
+    pub solve_time: Duration,
     pub time: Duration,
 }
 
@@ -185,6 +198,115 @@ pub fn solve(
         });
     }
     let mut stats = EigenStats::default();
+    if n == 0 || matches!(opts.want, Want::First(0)) {
+        stats.time = t0.elapsed();
+        return Ok(Modes {
+            eigenvalues: Vec::new(),
+            vectors: Mat::zeros(n, 0),
+            residuals: Vec::new(),
+            stats,
+        });
+    }
+    let mut shifted = ShiftedMatrix::new(k, m)?;
+    let scale = diag_ratio_max(k, m);
+
+    // "The first c" becomes "all below a bound" with a bound from Sturm
+    // counts: a Lanczos run from a shift far below the wanted modes (the
+    // only safe default without a bound, since max Kᵢᵢ/Mᵢᵢ of a shell is set
+    // by its transverse-shear and drilling terms, orders above the modes)
+    // converges slowly; the bracketed bound costs a handful of
+    // factorisations and lets the frontier logic work as for `Below`.
+    if let Want::First(c) = opts.want {
+        if c < n {
+            if let Some(bound) = first_bound(&mut shifted, k, m, c, scale, &mut stats)? {
+                stats.bracket_factorizations = stats.factorizations;
+                let mut o = opts.clone();
+                o.want = Want::Below(bound);
+                let mut modes = solve_below(k, m, &o, shifted, stats, t0)?;
+                modes.eigenvalues.truncate(c);
+                modes.residuals.truncate(c);
+                if modes.vectors.ncols() > c {
+                    modes.vectors = modes.vectors.subcols(0, c).to_owned();
+                }
+                return Ok(modes);
+            }
+        }
+    }
+    solve_below(k, m, opts, shifted, stats, t0)
+}
+
+/// A bound λ̄ with at least `c` eigenvalues below it and, where the
+/// spectrum allows, few more: Sturm counts at shifts growing by 10² from
+/// 10⁻¹² max(Kᵢᵢ/Mᵢᵢ), then a safeguarded secant on log count vs log λ
+/// until at most max(6, c/8) extra modes are below. `None` if no shift up
+/// to 10⁴ × the scale holds `c`.
+fn first_bound(
+    shifted: &mut ShiftedMatrix,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    c: usize,
+    scale: f64,
+    stats: &mut EigenStats,
+) -> Result<Option<f64>, EigenError> {
+    let scale = scale.max(f64::MIN_POSITIVE);
+    let mut lo = (0.0, 0);
+    let mut hi = None;
+    let mut s = 1e-12 * scale;
+    while s <= 1e4 * scale {
+        let f = shifted.factor(k, m, s, stats)?;
+        if f.negatives >= c {
+            hi = Some((f.shift, f.negatives));
+            break;
+        }
+        lo = (f.shift, f.negatives);
+        s *= 1e2;
+    }
+    let Some((mut hi, mut n_hi)) = hi else {
+        return Ok(None);
+    };
+    let (mut lo, mut n_lo) = lo;
+    if lo <= 0.0 {
+        lo = 1e-2 * hi;
+    }
+    // Close enough when the bound holds at most c/8 (≥ 6) extra modes:
+    // they cost a fraction of one Lanczos run. Between the bracket ends,
+    // the count is interpolated as a power of λ (a secant in log–log),
+    // else the geometric mid-point is tried.
+    let slack = (c / 8).max(6);
+    for _ in 0..12 {
+        if n_hi <= c + slack || hi / lo < 1.02 {
+            break;
+        }
+        let mut guess = (lo * hi).sqrt();
+        if n_lo > 0 && n_hi > n_lo {
+            let p = (n_hi as f64 / n_lo as f64).ln() / (hi / lo).ln();
+            let g = lo * ((c as f64 + 0.5 * slack as f64) / n_lo as f64).powf(1.0 / p);
+            if g.is_finite() {
+                guess = g.clamp(lo * (hi / lo).powf(0.1), hi / (hi / lo).powf(0.1));
+            }
+        }
+        let f = shifted.factor(k, m, guess, stats)?;
+        if f.negatives >= c {
+            hi = f.shift;
+            n_hi = f.negatives;
+        } else {
+            lo = f.shift;
+            n_lo = f.negatives;
+        }
+    }
+    // Just above the bracket, so that a mode at the bound itself is inside.
+    Ok(Some(hi * 1.000_001))
+}
+
+fn solve_below(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    opts: &EigenOptions,
+    mut shifted: ShiftedMatrix,
+    mut stats: EigenStats,
+    t0: Instant,
+) -> Result<Modes, EigenError> {
+    let n = k.nrows();
     let b = opts.block_size.max(1);
     let empty = |stats: EigenStats| Modes {
         eigenvalues: Vec::new(),
@@ -192,11 +314,6 @@ pub fn solve(
         residuals: Vec::new(),
         stats,
     };
-    if n == 0 || matches!(opts.want, Want::First(0)) {
-        return Ok(empty(stats));
-    }
-    let mut shifted = ShiftedMatrix::new(k, m)?;
-
     let kmax = max_abs(k);
     let scale = diag_ratio_max(k, m);
     let hi = match opts.want {
@@ -246,7 +363,7 @@ pub fn solve(
             &shifted,
             &fac,
             &mut locked,
-            remaining.max(1),
+            remaining.min(opts.modes_per_run.max(1)).max(1),
             opts.tolerance,
             &accept,
             &mut stats,
@@ -427,18 +544,82 @@ pub fn csc_matvec_into(a: SparseColMatRef<'_, usize, f64>, x: &[f64], y: &mut [f
     }
 }
 
-/// Y = A X for a block of columns.
-fn csc_matmat_into(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
-    y.fill(0.0);
-    for c in 0..x.ncols() {
-        for j in 0..a.ncols() {
-            let xj = x[(j, c)];
-            if xj == 0.0 {
-                continue;
-            }
+/// Y = A X for a symmetric A stored with both triangles (as the assembly
+/// and the constraint reduction give K and M): y_j = Σᵢ A_ij xᵢ over
+/// column j, a gather. Each entry of Y is summed by one task in the order of
+/// its column, so Y is bit-identical for any thread count; A is streamed
+/// once for all columns of X.
+pub fn sym_matmat_into(
+    a: SparseColMatRef<'_, usize, f64>,
+    x: MatRef<'_, f64>,
+    mut y: MatMut<'_, f64>,
+) {
+    use rayon::prelude::*;
+    const ROWS: usize = 512;
+    let n = a.ncols();
+    let b = x.ncols();
+    if b == 0 || n == 0 {
+        return;
+    }
+    // X row-major, so that the b values of a row are adjacent.
+    let mut xr = vec![0.0; n * b];
+    for c in 0..b {
+        for (i, v) in x.col(c).iter().enumerate() {
+            xr[i * b + c] = *v;
+        }
+    }
+    let mut yr = vec![0.0; n * b];
+    // A fixed block width lets the compiler keep the accumulators in
+    // registers; other widths take the general loop.
+    fn rows<const B: usize>(
+        a: SparseColMatRef<'_, usize, f64>,
+        xr: &[f64],
+        j0: usize,
+        chunk: &mut [f64],
+    ) {
+        for (jj, out) in chunk.chunks_exact_mut(B).enumerate() {
+            let j = j0 + jj;
+            let mut acc = [0.0; B];
             for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                y[(i, c)] += v * xj;
+                let xi: &[f64; B] = xr[i * B..i * B + B].try_into().unwrap_or(&[0.0; B]);
+                for c in 0..B {
+                    acc[c] += v * xi[c];
+                }
             }
+            out.copy_from_slice(&acc);
+        }
+    }
+    yr.par_chunks_mut(ROWS * b)
+        .enumerate()
+        .for_each(|(blk, chunk)| {
+            let j0 = blk * ROWS;
+            match b {
+                1 => rows::<1>(a, &xr, j0, chunk),
+                2 => rows::<2>(a, &xr, j0, chunk),
+                3 => rows::<3>(a, &xr, j0, chunk),
+                4 => rows::<4>(a, &xr, j0, chunk),
+                5 => rows::<5>(a, &xr, j0, chunk),
+                6 => rows::<6>(a, &xr, j0, chunk),
+                8 => rows::<8>(a, &xr, j0, chunk),
+                _ => {
+                    let mut acc = vec![0.0; b];
+                    for (jj, out) in chunk.chunks_mut(b).enumerate() {
+                        let j = j0 + jj;
+                        acc.iter_mut().for_each(|v| *v = 0.0);
+                        for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                            let xi = &xr[i * b..i * b + b];
+                            for (s, &xv) in acc.iter_mut().zip(xi) {
+                                *s += v * xv;
+                            }
+                        }
+                        out.copy_from_slice(&acc);
+                    }
+                }
+            }
+        });
+    for c in 0..b {
+        for (j, v) in y.as_mut().col_mut(c).iter_mut().enumerate() {
+            *v = yr[j * b + c];
         }
     }
 }
@@ -451,6 +632,13 @@ struct ShiftedMatrix {
     k_slot: Vec<usize>,
     m_slot: Vec<usize>,
     chol: SymbolicCholesky<usize>,
+}
+
+/// Parallelism of the sparse factorisation and solves: every rayon thread
+/// (faer splits the dense supernode updates; the result does not depend on
+/// the split, so the factor is the same for any thread count).
+fn par() -> Par {
+    Par::rayon(0)
 }
 
 /// A numeric LDLᵀ factor of `K − σM` and its inertia.
@@ -560,6 +748,19 @@ impl ShiftedMatrix {
         sigma: f64,
         stats: &mut EigenStats,
     ) -> Result<Factor, EigenError> {
+        let t_start = Instant::now();
+        let res = self.factor_inner(k, m, sigma, stats);
+        stats.factor_time += t_start.elapsed();
+        res
+    }
+
+    fn factor_inner(
+        &mut self,
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        sigma: f64,
+        stats: &mut EigenStats,
+    ) -> Result<Factor, EigenError> {
         let n = k.ncols();
         let mut shift = sigma;
         let mut last_pivot = 0;
@@ -570,7 +771,7 @@ impl ShiftedMatrix {
             let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
             let mut mem = MemBuffer::new(
                 self.chol
-                    .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
+                    .factorize_numeric_ldlt_scratch::<f64>(par(), Default::default()),
             );
             stats.factorizations += 1;
             let res = self.chol.factorize_numeric_ldlt(
@@ -578,7 +779,7 @@ impl ShiftedMatrix {
                 a,
                 Side::Lower,
                 LdltRegularization::default(),
-                Par::Seq,
+                par(),
                 MemStack::new(&mut mem),
                 Default::default(),
             );
@@ -643,8 +844,8 @@ impl ShiftedMatrix {
     fn solve_in_place(&self, f: &Factor, rhs: MatMut<'_, f64>) {
         let ncols = rhs.ncols();
         let ldlt = LdltRef::new(&self.chol, &f.l_values);
-        let mut mem = MemBuffer::new(self.chol.solve_in_place_scratch::<f64>(ncols, Par::Seq));
-        ldlt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut mem));
+        let mut mem = MemBuffer::new(self.chol.solve_in_place_scratch::<f64>(ncols, par()));
+        ldlt.solve_in_place_with_conj(Conj::No, rhs, par(), MemStack::new(&mut mem));
     }
 }
 
@@ -788,10 +989,13 @@ impl Lanczos {
         locked: MatRef<'_, f64>,
         kk: usize,
         hcol: Option<usize>,
+        mr_fresh: bool,
     ) {
         let b = self.b;
-        for _pass in 0..2 {
-            csc_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
+        for pass in 0..2 {
+            if pass > 0 || !mr_fresh {
+                sym_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
+            }
             if locked.ncols() > 0 {
                 let mut cl = Mat::<f64>::zeros(locked.ncols(), b);
                 matmul(
@@ -846,6 +1050,108 @@ impl Lanczos {
     /// that vanishes (invariant subspace reached) is replaced by a fresh
     /// random vector orthogonal to everything, with a zero coupling.
     fn normalise_block(
+        &mut self,
+        m: SparseColMatRef<'_, usize, f64>,
+        locked: MatRef<'_, f64>,
+        kk: usize,
+        hcol: Option<usize>,
+        ref_norms: &[f64],
+    ) {
+        if self.cholesky_qr(m, kk, hcol, ref_norms) {
+            return;
+        }
+        self.normalise_by_columns(m, locked, kk, hcol, ref_norms);
+    }
+
+    /// Block M-orthonormalisation by two passes of Cholesky QR
+    /// (r = Q S, G = rᵀ M r = Sᵀ S): two products with M for the block
+    /// instead of 3b with single columns. Refused (returns false, nothing
+    /// changed) when a column has lost more than 10⁻⁶ of its M-norm to the
+    /// orthogonalisation, where the Gram matrix is too ill-conditioned for
+    /// Cholesky QR; the column-wise Gram–Schmidt then handles it.
+    fn cholesky_qr(
+        &mut self,
+        m: SparseColMatRef<'_, usize, f64>,
+        kk: usize,
+        hcol: Option<usize>,
+        ref_norms: &[f64],
+    ) -> bool {
+        let b = self.b;
+        let mut r = self.r.clone();
+        let mut s_total = Mat::<f64>::identity(b, b);
+        for pass in 0..2 {
+            sym_matmat_into(m, r.as_ref(), self.mr.as_mut());
+            let mut g = Mat::<f64>::zeros(b, b);
+            matmul(
+                g.as_mut(),
+                Accum::Replace,
+                r.transpose(),
+                self.mr.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            // Upper-triangular S with Sᵀ S = G (Cholesky, by columns).
+            let mut sm = Mat::<f64>::zeros(b, b);
+            for j in 0..b {
+                for i in 0..=j {
+                    let mut v = 0.5 * (g[(i, j)] + g[(j, i)]);
+                    for k in 0..i {
+                        v -= sm[(k, i)] * sm[(k, j)];
+                    }
+                    if i == j {
+                        let floor = if pass == 0 { 1e-6 * ref_norms[j] } else { 0.5 };
+                        if v.is_nan() || v <= 0.0 || v.sqrt() <= floor {
+                            return false;
+                        }
+                        sm[(j, j)] = v.sqrt();
+                    } else {
+                        sm[(i, j)] = v / sm[(i, i)];
+                    }
+                }
+            }
+            // r ← r S⁻¹ (column by column, forward).
+            let n = r.nrows();
+            for j in 0..b {
+                for k in 0..j {
+                    let f = sm[(k, j)];
+                    if f != 0.0 {
+                        for i in 0..n {
+                            let v = r[(i, k)];
+                            r[(i, j)] -= f * v;
+                        }
+                    }
+                }
+                let inv = 1.0 / sm[(j, j)];
+                for v in r.col_mut(j).iter_mut() {
+                    *v *= inv;
+                }
+            }
+            // r_before = r_after · S · S_total_before.
+            let mut st = Mat::<f64>::zeros(b, b);
+            matmul(
+                st.as_mut(),
+                Accum::Replace,
+                sm.as_ref(),
+                s_total.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            s_total = st;
+        }
+        self.q.as_mut().subcols_mut(kk, b).copy_from(&r);
+        if let Some(hc) = hcol {
+            for a in 0..b {
+                for p in 0..=a {
+                    self.h[(kk + p, hc + a)] += s_total[(p, a)];
+                }
+            }
+        }
+        true
+    }
+
+    /// Column-wise M-orthonormalisation (two passes of Gram–Schmidt per
+    /// column), with fresh random columns where the block lost rank.
+    fn normalise_by_columns(
         &mut self,
         m: SparseColMatRef<'_, usize, f64>,
         locked: MatRef<'_, f64>,
@@ -941,8 +1247,8 @@ impl Lanczos {
             }
         }
         self.apply_op(m, sm, fac, stats);
-        self.orthogonalise(m, locked.view(), 0, None);
-        csc_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
+        self.orthogonalise(m, locked.view(), 0, None, false);
+        sym_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
         let refs = m_norms(self.r.as_ref(), self.mr.as_ref());
         self.normalise_block(m, locked.view(), 0, None, &refs);
 
@@ -955,9 +1261,9 @@ impl Lanczos {
                 }
             }
             self.apply_op(m, sm, fac, stats);
-            csc_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
+            sym_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
             let refs = m_norms(self.r.as_ref(), self.mr.as_ref());
-            self.orthogonalise(m, locked.view(), kk + b, Some(kk));
+            self.orthogonalise(m, locked.view(), kk + b, Some(kk), true);
             self.normalise_block(m, locked.view(), kk + b, Some(kk), &refs);
             kk += b;
             stats.block_steps += 1;
@@ -1003,9 +1309,11 @@ impl Lanczos {
         fac: &Factor,
         stats: &mut EigenStats,
     ) {
-        csc_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
+        sym_matmat_into(m, self.r.as_ref(), self.mr.as_mut());
         self.r.copy_from(&self.mr);
+        let t = Instant::now();
         sm.solve_in_place(fac, self.r.as_mut());
+        stats.solve_time += t.elapsed();
         stats.operator_columns += self.b;
     }
 

@@ -139,8 +139,18 @@ fn fixed_fixed_chain_first_n() {
     let (k, m) = chains(&[(n, K, true)]);
     let modes = solve(k.as_ref(), m.as_ref(), &EigenOptions::new(Want::First(25))).unwrap();
     assert_eq!(modes.eigenvalues.len(), 25);
-    // The Sturm check at the final bound counts exactly the 25 modes.
-    assert_eq!(modes.stats.sturm_count, 25);
+    // The first 25 are taken from all modes below a Sturm-checked bound:
+    // the count there equals the analytic count of ω_j² below it, and it
+    // holds the 25 (the bracket stops within max(6, 25/8) extra modes).
+    let bound = modes.stats.sturm_bound;
+    let analytic = (1..=n)
+        .take_while(|&j| fixed_omega(n, K, j).powi(2) < bound)
+        .count();
+    assert_eq!(modes.stats.sturm_count, analytic);
+    assert!(
+        (25..=31).contains(&analytic),
+        "{analytic} modes below the bound"
+    );
     for (j, &l) in modes.eigenvalues.iter().enumerate() {
         let w = fixed_omega(n, K, j + 1);
         assert!((l.sqrt() - w).abs() / w < 1e-10);

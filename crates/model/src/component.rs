@@ -22,6 +22,9 @@ pub struct ShellComponent {
     pub masters: Vec<(String, usize)>,
     /// Interfaces clamped for the component's own modal analysis.
     pub clamp: Vec<String>,
+    /// Output nodes: (name, node index, distance from the requested `at`
+    /// point in m, 0 for a single-node set).
+    pub outputs: Vec<(String, usize, f64)>,
 }
 
 /// Why a component could not be turned into a shell model.
@@ -42,6 +45,13 @@ pub enum ComponentError {
     NoThickness { file: PathBuf, name: String },
     #[error("{file}: component `{name}`: no material, neither in the component file nor in the mesh's material card")]
     NoMaterial { file: PathBuf, name: String },
+    #[error("{file}: component `{name}`, output `{output}`: {reason}")]
+    Output {
+        file: PathBuf,
+        name: String,
+        output: String,
+        reason: String,
+    },
 }
 
 /// Read the component's mesh, tie its interfaces and attach its section.
@@ -87,6 +97,65 @@ pub fn shell_model(c: &Component) -> Result<ShellComponent, ComponentError> {
         name: c.name.clone(),
         source,
     })?;
+    let mut outputs = Vec::new();
+    for o in &c.outputs {
+        let err = |reason: String| ComponentError::Output {
+            file: c.source.clone(),
+            name: c.name.clone(),
+            output: o.name.clone(),
+            reason,
+        };
+        // Candidates: the set's nodes, or every node on an element (the
+        // master nodes added for the interfaces are on none).
+        let candidates: Vec<usize> = match &o.nodes {
+            Some(g) => match tied.mesh.group(g) {
+                Some(set) => set.nodes.clone(),
+                None => {
+                    let known: Vec<&str> = tied.mesh.groups.keys().map(|s| s.as_str()).collect();
+                    return Err(err(format!(
+                        "the mesh has no node set `{g}` (it has: {})",
+                        known.join(", ")
+                    )));
+                }
+            },
+            None => {
+                let mut on = vec![false; tied.mesh.nodes.len()];
+                for e in &tied.mesh.elements {
+                    let k = match e.kind {
+                        clonk_fem::ElementKind::Quad4 => 4,
+                        clonk_fem::ElementKind::Tri3 => 3,
+                    };
+                    for &n in &e.nodes[..k] {
+                        on[n] = true;
+                    }
+                }
+                (0..on.len()).filter(|&i| on[i]).collect()
+            }
+        };
+        let (node, dist) = match (o.at, candidates.as_slice()) {
+            (_, []) => return Err(err("the node set is empty".into())),
+            (None, [one]) => (*one, 0.0),
+            (None, many) => {
+                return Err(err(format!(
+                    "the node set has {} nodes; an output is one node: add `at` (the nearest node of the set is taken)",
+                    many.len()
+                )))
+            }
+            (Some(p), cand) => {
+                let d = |i: usize| {
+                    let x = tied.mesh.nodes[i];
+                    ((x[0] - p[0]).powi(2) + (x[1] - p[1]).powi(2) + (x[2] - p[2]).powi(2)).sqrt()
+                };
+                let best = cand
+                    .iter()
+                    .copied()
+                    .min_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)))
+                    .unwrap_or(0);
+                (best, d(best))
+            }
+        };
+        outputs.push((o.name.clone(), node, dist));
+    }
     let model = ShellModel::new(tied.mesh, ShellSection::new(material, thickness));
     Ok(ShellComponent {
         name: c.name.clone(),
@@ -94,5 +163,6 @@ pub fn shell_model(c: &Component) -> Result<ShellComponent, ComponentError> {
         model,
         masters: tied.masters,
         clamp: c.clamp.clone(),
+        outputs,
     })
 }

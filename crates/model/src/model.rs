@@ -138,6 +138,16 @@ pub struct Interface {
     pub master: Option<[f64; 3]>,
 }
 
+/// One output node of a component: a node set (one node, or the one
+/// nearest `at`) or the mesh node nearest `at`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputNode {
+    pub name: String,
+    pub nodes: Option<String>,
+    /// m, component frame.
+    pub at: Option<[f64; 3]>,
+}
+
 #[derive(Clone, Debug)]
 pub struct Component {
     pub name: String,
@@ -151,8 +161,8 @@ pub struct Component {
     pub interfaces: Vec<Interface>,
     /// Interfaces clamped for modal analysis of the component alone.
     pub clamp: Vec<String>,
-    /// Output node sets: (name, node set).
-    pub outputs: Vec<(String, String)>,
+    /// Output nodes of a reduction (shapes kept for sensors and markers).
+    pub outputs: Vec<OutputNode>,
     /// The superelement file written by `clonk reduce` (resolved against
     /// the file that names it; a `superelement` key in the model's
     /// `[[component]]` entry overrides the component file's).

@@ -330,7 +330,16 @@ pub struct BoundarySpec {
 #[serde(deny_unknown_fields)]
 pub struct OutputSetSpec {
     pub name: Name,
-    pub nodes: Name,
+    /// A node set of the mesh: a single node, or, with `at`, the node of
+    /// the set nearest to `at`.
+    #[serde(default)]
+    pub nodes: Option<Name>,
+    /// A point (component frame): the mesh node nearest to it (e.g. a
+    /// surface node at mid-span for the lateral response of seed 001 Fig. 8).
+    #[serde(default)]
+    pub at: Option<Vector>,
+    #[serde(default)]
+    pub provenance: Option<String>,
 }
 
 /// `[[gear_pair]]`: a gear mesh between two parts. The ISO 6336 data may

@@ -587,6 +587,26 @@ impl Validator {
                 master: self.vec3(src, &it, "interface.master", &i.master, Dim::LENGTH),
             })
             .collect();
+        let mut outputs = Vec::new();
+        for o in &c.outputs {
+            let at = self.vec3(src, &it, "output.at", &o.at, Dim::LENGTH);
+            if o.nodes.is_none() && o.at.is_none() {
+                self.err(
+                    src,
+                    &o.name.span(),
+                    it.clone(),
+                    format!(
+                        "output `{}` needs `nodes` (a node set) or `at` (a point; the nearest mesh node)",
+                        o.name.get_ref()
+                    ),
+                );
+            }
+            outputs.push(OutputNode {
+                name: o.name.get_ref().clone(),
+                nodes: o.nodes.as_ref().map(|n| n.get_ref().clone()),
+                at,
+            });
+        }
         let mut clamp = Vec::new();
         if let Some(b) = &c.boundary {
             for cl in &b.clamp {
@@ -608,11 +628,7 @@ impl Validator {
             damping,
             interfaces,
             clamp,
-            outputs: c
-                .outputs
-                .iter()
-                .map(|o| (o.name.get_ref().clone(), o.nodes.get_ref().clone()))
-                .collect(),
+            outputs,
             superelement: c
                 .superelement
                 .as_ref()
@@ -997,7 +1013,7 @@ impl Validator {
                         match component {
                             Some(ci) => {
                                 let comp = &components[ci];
-                                let known = comp.interfaces.iter().map(|i| i.name.as_str()).chain(comp.outputs.iter().map(|o| o.0.as_str()));
+                                let known = comp.interfaces.iter().map(|i| i.name.as_str()).chain(comp.outputs.iter().map(|o| o.name.as_str()));
                                 if !known.clone().any(|n| n == iface.get_ref()) && !comp.interfaces.is_empty() {
                                     let hint = did_you_mean(iface.get_ref(), known).map(|c| format!("; did you mean `{c}`?")).unwrap_or_default();
                                     self.err(src, &iface.span(), mit.clone(), format!("`interface` refers to interface `{}` of component `{}`, which has no such interface or output set{hint}", iface.get_ref(), comp.name));
