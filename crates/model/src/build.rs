@@ -330,6 +330,8 @@ pub struct GearHandle {
     pub name: String,
     /// The element (also inside the system).
     pub element: Arc<GearPairElement>,
+    /// Model part indices of the pinion and the wheel.
+    pub parts: [usize; 2],
 }
 
 /// The initial state of a load case.
@@ -797,6 +799,7 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
         gears.push(GearHandle {
             name: g.name.clone(),
             element: el,
+            parts: [pinion, wheel],
         });
         gear_bearings.push(bearings);
     }
@@ -1550,6 +1553,7 @@ impl Built {
                     &item,
                     clonk_mbd::assembly::project_velocities(sys, 0.0, &q, &mut v),
                 )?;
+                self.spin_through_gears(&item, &q, &mut v)?;
             }
         }
         Ok(InitialValues { q, v, lambda })
@@ -1557,6 +1561,75 @@ impl Built {
 }
 
 impl Built {
+    /// Gear meshes are force elements, not constraints, so the velocity
+    /// projection does not carry a joint speed across them: a driveline
+    /// started at speed would have its downstream shafts at rest and hit
+    /// every flank at t = 0. Each wheel is given the spin about its
+    /// bearing axis that makes its mesh's relative velocity ẋ vanish (ẋ is
+    /// linear in the spin, so one probe gives the slope), then the
+    /// constraints are re-projected; sweeps in model order until every ẋ
+    /// is below 10⁻⁹ of the largest pitch-line speed (a chain of meshes
+    /// through fixed joints and couplers converges in a few sweeps).
+    fn spin_through_gears(&self, item: &str, q: &[f64], v: &mut [f64]) -> Result<(), BuildError> {
+        if self.gears.is_empty() {
+            return Ok(());
+        }
+        let sys = &self.system;
+        let spin = |part: usize, axis: V3, w: f64, v: &mut [f64]| {
+            if let Some(b) = self.parts[part] {
+                let (qo, vo) = self.offsets(b);
+                let r = clonk_mbd::marker::body_rotation(q, qo);
+                let om = r.transpose() * (axis * w);
+                for k in 0..3 {
+                    v[vo + 3 + k] += om[k];
+                }
+            }
+        };
+        let mut scale = 0.0f64;
+        for _sweep in 0..50 {
+            let mut worst = 0.0f64;
+            for (gi, g) in self.gears.iter().enumerate() {
+                let wheel_marker = g.element.markers()[3];
+                let o = self.gear_output(gi, q, v);
+                let axis = sys.marker_state(wheel_marker, q, v).pose.axis(2);
+                let mut v1 = v.to_vec();
+                spin(g.parts[1], axis, 1.0, &mut v1);
+                let slope = self.gear_output(gi, q, &v1).x_rate - o.x_rate;
+                scale = scale.max(o.x_rate.abs()).max(slope.abs() * 1e-3);
+                worst = worst.max(o.x_rate.abs());
+                if slope.abs() > 1e-12 {
+                    spin(g.parts[1], axis, -o.x_rate / slope, v);
+                }
+            }
+            mbd(
+                item,
+                clonk_mbd::assembly::project_velocities(sys, 0.0, q, v),
+            )?;
+            if worst <= 1e-9 * scale.max(1e-30) {
+                return Ok(());
+            }
+        }
+        let names: Vec<String> = self
+            .gears
+            .iter()
+            .enumerate()
+            .map(|(gi, g)| {
+                format!(
+                    "{} ẋ = {:.3e} m/s",
+                    g.name,
+                    self.gear_output(gi, q, v).x_rate
+                )
+            })
+            .collect();
+        Err(unsupported(
+            item.to_string(),
+            format!(
+                "the initial speed cannot be carried through the gear meshes (after 50 sweeps: {}); a wheel without a free bearing?",
+                names.join(", ")
+            ),
+        ))
+    }
+
     /// Largest diagonal entry of the tangent stiffness at `q` (a scale for
     /// the continuation spring of the static solve).
     fn stiffness_scale(&self, q: &[f64]) -> f64 {

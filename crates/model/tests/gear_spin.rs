@@ -1,0 +1,132 @@
+//! The assembled initial state carries a joint speed through gear meshes
+//! (force elements, not constraints), so a driveline starts in mesh.
+//!
+//! Model: a pinion shaft and a wheel shaft on revolute joints about x,
+//! 75 mm apart, meshing through the fourth set of models/gear_fourth.toml
+//! (23/35 teeth, a_w = 75 mm); 1500 rpm on the pinion bearing; a sleeve
+//! fixed to the wheel shaft (it must follow the wheel's spin through the
+//! velocity projection), and a second mesh, the same set again, from the
+//! wheel shaft (as a countershaft) to an output shaft on its own bearing.
+//!
+//! Reference: rolling without slip on the base circles, |ω_w| = ω_p z_p/z_w
+//! (the base radii are in the tooth ratio for one module and pressure
+//! angle), so the wheel turns at 1500·23/35 rpm and the output at
+//! 1500·(23/35)² rpm; the sign is clonk_gear's mesh coordinate
+//! x = R1 φ1 − R2 φ2 with φ about each bearing's own axis (crates/gear
+//! src/mesh.rs), so with both bearing axes +x rolling is R1 ω1 = R2 ω2.
+//! Both mesh rates ẋ vanish (10⁻⁸ of the pitch-line speed; the sweeps stop
+//! at 10⁻⁹).
+
+use std::path::PathBuf;
+
+fn repo() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+#[test]
+fn initial_speed_crosses_gear_meshes_in_the_tooth_ratio() {
+    let dir = std::env::temp_dir().join(format!("clonk_gear_spin_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gear = repo().join("models/gear_fourth.toml");
+    let p = dir.join("spin.toml");
+    let text = r#"
+[model]
+name = "spin"
+[[part]]
+name = "ground"
+ground = true
+[[part]]
+name = "pinion"
+mass = "2 kg"
+inertia = ["2e-3 kg m^2", "5e-3 kg m^2", "5e-3 kg m^2"]
+[[part]]
+name = "wheel"
+mass = "3 kg"
+inertia = ["4e-3 kg m^2", "8e-3 kg m^2", "8e-3 kg m^2"]
+position = [0, 0.075, 0]
+[[part]]
+name = "sleeve"
+mass = "1 kg"
+inertia = ["1e-3 kg m^2", "2e-3 kg m^2", "2e-3 kg m^2"]
+position = [0.1, 0.075, 0]
+[[part]]
+name = "output"
+mass = "3 kg"
+inertia = ["4e-3 kg m^2", "8e-3 kg m^2", "8e-3 kg m^2"]
+position = [0.1, 0.15, 0]
+[[joint]]
+name = "pinion_bearing"
+kind = "revolute"
+i = "pinion"
+j = "ground"
+axis = [1, 0, 0]
+[[joint]]
+name = "wheel_bearing"
+kind = "revolute"
+i = "wheel"
+j = "ground"
+at = [0, 0.075, 0]
+axis = [1, 0, 0]
+[[joint]]
+name = "sleeve_fix"
+kind = "fixed"
+i = "sleeve"
+j = "wheel"
+at = [0.1, 0.075, 0]
+[[joint]]
+name = "output_bearing"
+kind = "revolute"
+i = "output"
+j = "ground"
+at = [0.1, 0.15, 0]
+axis = [1, 0, 0]
+[[gear_pair]]
+name = "first"
+file = "GEAR"
+pinion = "pinion"
+wheel = "wheel"
+[[gear_pair]]
+name = "second"
+file = "GEAR"
+pinion = "wheel"
+wheel = "output"
+[[load_case]]
+name = "run"
+duration = "1 ms"
+initial = "assembled"
+[[load_case.speed]]
+joint = "pinion_bearing"
+value = "1500 rpm"
+"#
+    .replace("GEAR", &gear.display().to_string());
+    std::fs::write(&p, text).unwrap();
+    let m = clonk_model::load(&p).unwrap_or_else(|e| panic!("{e}"));
+    let b = clonk_model::build(&m, "run").unwrap_or_else(|e| panic!("{e}"));
+    let init = b.initial_state().unwrap();
+    let w = 1500.0 * std::f64::consts::PI / 30.0;
+    let rate = |name: &str| {
+        let j = m.joints.iter().position(|j| j.name == name).unwrap();
+        b.joint_rate(j, &init.q, &init.v)
+    };
+    let (wp, ww, wo) = (
+        rate("pinion_bearing"),
+        rate("wheel_bearing"),
+        rate("output_bearing"),
+    );
+    let r = 23.0 / 35.0;
+    assert!((wp - w).abs() < 1e-9 * w, "pinion {wp} vs {w}");
+    assert!((ww - w * r).abs() < 1e-6 * w, "wheel {ww} vs {}", w * r);
+    assert!(
+        (wo - w * r * r).abs() < 1e-6 * w,
+        "output {wo} vs {}",
+        w * r * r
+    );
+    for g in 0..2 {
+        let o = b.gear_output(g, &init.q, &init.v);
+        assert!(
+            o.x_rate.abs() < 1e-8 * w * 0.03,
+            "mesh {g}: x_rate {}",
+            o.x_rate
+        );
+    }
+}
