@@ -900,6 +900,38 @@ impl MarkerKinematics for FlexNodeMarker {
             ang: r * e * tangent_operator(&th) * self.phi_r[m],
         }
     }
+    fn pose_and_columns(&self, q: &[f64], cols: &mut [JacobianColumn]) -> Pose {
+        let o = self.q_offset;
+        let r = body_rotation(q, o);
+        let (u, th) = self.deformation(self.eta(q));
+        let e = exp_so3(&th).to_rotation_matrix().into_inner();
+        let ret = r * e * tangent_operator(&th);
+        for k in 0..3 {
+            let mut ek = V3::zeros();
+            ek[k] = 1.0;
+            cols[k] = JacobianColumn {
+                dof: self.v_offset + k,
+                lin: ek,
+                ang: V3::zeros(),
+            };
+            cols[3 + k] = JacobianColumn {
+                dof: self.v_offset + 3 + k,
+                lin: r * ek.cross(&u),
+                ang: r * ek,
+            };
+        }
+        for (m, c) in cols[6..].iter_mut().enumerate() {
+            *c = JacobianColumn {
+                dof: self.v_offset + 6 + m,
+                lin: r * self.phi_t[m],
+                ang: ret * self.phi_r[m],
+            };
+        }
+        Pose {
+            p: V3::new(q[o], q[o + 1], q[o + 2]) + r * u,
+            r: r * e * self.r_local,
+        }
+    }
     fn body(&self) -> Option<usize> {
         Some(self.body)
     }

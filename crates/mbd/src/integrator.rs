@@ -193,6 +193,10 @@ pub struct GenAlpha {
     sizes: DaeSizes,
     t: f64,
     h: f64,
+    /// The step the error control proposes next (adaptive mode); kept
+    /// across `run` calls, so that a step shortened to land on `t_end`
+    /// does not restart the next call from the short step.
+    h_next: f64,
     q: Vec<f64>,
     v: Vec<f64>,
     vdot: Vec<f64>,
@@ -296,6 +300,7 @@ impl GenAlpha {
             sizes,
             t: t0,
             h: opts.h,
+            h_next: opts.h,
             q: q0.to_vec(),
             v: v0.to_vec(),
             vdot: vec![0.0; nv],
@@ -772,10 +777,21 @@ impl GenAlpha {
                 h_min,
                 h_max,
             } => {
-                let mut h = self.h.min(h_max);
+                let mut h = self.h_next.min(h_max);
                 while self.t < t_end {
-                    let last = self.t + h >= t_end - 1e-12 * h;
-                    let h_try = if last { t_end - self.t } else { h };
+                    // The last step lands on t_end; a remainder of less than
+                    // 2h is split into two equal steps instead of leaving a
+                    // sliver (rounding of t_end − t would otherwise give a
+                    // step of 1e-16 s after a full one).
+                    let rest = t_end - self.t;
+                    let last = rest <= h * (1.0 + 1e-9);
+                    let h_try = if last {
+                        rest
+                    } else if rest < 2.0 * h {
+                        0.5 * rest
+                    } else {
+                        h
+                    };
                     match self.attempt(dae, h_try)? {
                         Attempt::Converged => {
                             let err = self.error_estimate(h_try, rtol, atol);
@@ -786,13 +802,21 @@ impl GenAlpha {
                                     self.t = t_end;
                                 }
                                 observer(&self.state());
-                                h = (h_try * fac).min(h_max);
-                                if last {
-                                    h = h.max(self.h);
+                                // A step shortened to fit the interval keeps
+                                // the proposal it was cut from unless its
+                                // error asks for less.
+                                let h_new = h_try * fac;
+                                h = if h_try < h && fac >= 1.0 {
+                                    h_new.max(h)
+                                } else {
+                                    h_new
                                 }
+                                .min(h_max);
+                                self.h_next = h;
                             } else {
                                 self.stats.rejected_error += 1;
                                 h = h_try * fac;
+                                self.h_next = h;
                                 if h < h_min {
                                     return Err(MbdError::StepTooSmall {
                                         t: self.t,
@@ -818,6 +842,7 @@ impl GenAlpha {
                         } => {
                             self.stats.rejected_newton += 1;
                             h = h_try * 0.25;
+                            self.h_next = h;
                             if h < h_min {
                                 return Err(MbdError::StepTooSmall {
                                     t: self.t,

@@ -78,6 +78,16 @@ pub trait MarkerKinematics: Send + Sync + core::fmt::Debug {
     fn n_columns(&self) -> usize;
     /// Jacobian column `k < n_columns()`.
     fn column(&self, q: &[f64], k: usize) -> JacobianColumn;
+    /// The pose and all `n_columns()` Jacobian columns (into `cols`) at
+    /// once; a marker overrides it to share the work of its columns (the
+    /// body rotation, the deformation field). The state at velocity `v` is
+    /// `J v` of these columns.
+    fn pose_and_columns(&self, q: &[f64], cols: &mut [JacobianColumn]) -> Pose {
+        for (k, c) in cols.iter_mut().enumerate() {
+            *c = self.column(q, k);
+        }
+        self.pose(q)
+    }
     /// Rigid body whose configuration this marker depends on, if any (used
     /// to perturb configurations locally).
     fn body(&self) -> Option<usize>;
@@ -185,6 +195,29 @@ impl MarkerKinematics for BodyMarker {
             dof: self.v_offset + k,
             lin: r * e.cross(&self.p_local),
             ang: r * e,
+        }
+    }
+    fn pose_and_columns(&self, q: &[f64], cols: &mut [JacobianColumn]) -> Pose {
+        let o = self.q_offset;
+        let r = body_rotation(q, o);
+        for k in 0..3 {
+            let mut e = V3::zeros();
+            e[k] = 1.0;
+            cols[k] = JacobianColumn {
+                dof: self.v_offset + k,
+                lin: e,
+                ang: V3::zeros(),
+            };
+            let a = r.column(k).into_owned();
+            cols[3 + k] = JacobianColumn {
+                dof: self.v_offset + 3 + k,
+                lin: r * e.cross(&self.p_local),
+                ang: a,
+            };
+        }
+        Pose {
+            p: V3::new(q[o], q[o + 1], q[o + 2]) + r * self.p_local,
+            r: r * self.r_local,
         }
     }
     fn body(&self) -> Option<usize> {

@@ -132,6 +132,48 @@ struct GeoScratch {
     gm: Vec<f64>,
 }
 
+/// Marker kinematics at one configuration, shared by every evaluation at
+/// that configuration (residual, constraints, iteration matrix): each
+/// marker's pose and Jacobian columns are computed once per q (one body
+/// rotation per marker instead of one per column and element), the
+/// constraint equations once per (t, q). Keyed on the bits of q (and t):
+/// any change of q recomputes, so the entries cannot go stale; accepted
+/// steps (which may change constraint state) clear the equations.
+#[derive(Debug, Default)]
+struct KinCache {
+    /// The configuration the entries belong to.
+    q: Vec<f64>,
+    valid: bool,
+    pose: Vec<Pose>,
+    /// Columns of marker m: `cols[start[m]..start[m + 1]]`.
+    start: Vec<usize>,
+    cols: Vec<JacobianColumn>,
+    /// Time of `evals` (valid with `evals_valid` at this q).
+    evals_t: f64,
+    evals_valid: bool,
+    evals: Vec<ConstraintEval>,
+}
+
+impl KinCache {
+    fn cols(&self, m: MarkerId) -> &[JacobianColumn] {
+        &self.cols[self.start[m.0]..self.start[m.0 + 1]]
+    }
+    /// Marker state at velocity `v`: the pose and the twist `J v`.
+    fn state(&self, m: MarkerId, v: &[f64]) -> MarkerState {
+        let mut vel = V3::zeros();
+        let mut omega = V3::zeros();
+        for c in self.cols(m) {
+            vel += c.lin * v[c.dof];
+            omega += c.ang * v[c.dof];
+        }
+        MarkerState {
+            pose: self.pose[m.0],
+            vel,
+            omega,
+        }
+    }
+}
+
 /// A multibody system.
 #[derive(Debug)]
 pub struct System {
@@ -151,6 +193,7 @@ pub struct System {
     names: HashSet<String>,
     n_c: usize,
     scratch: RefCell<GeoScratch>,
+    kin: RefCell<KinCache>,
     flex_tangent_fd: bool,
 }
 
@@ -182,6 +225,7 @@ impl System {
             names: HashSet::new(),
             n_c: 0,
             scratch: RefCell::new(GeoScratch::default()),
+            kin: RefCell::new(KinCache::default()),
             flex_tangent_fd: false,
         }
     }
@@ -426,6 +470,7 @@ impl System {
             active,
             rows: [usize::MAX; MAX_EQ],
         });
+        self.kin.get_mut().evals_valid = false;
         self.number_rows();
         Ok(ConstraintId(self.constraints.len() - 1))
     }
@@ -759,6 +804,86 @@ impl System {
         h
     }
 
+    /// The marker kinematics at `q` (recomputed when q differs from the
+    /// cached one, bit for bit); with `t`, also the constraint equations at
+    /// `(t, q)`. The caller must not re-enter while holding the guard.
+    fn kinematics(&self, q: &[f64], t: Option<f64>) -> std::cell::RefMut<'_, KinCache> {
+        let mut guard = self.kin.borrow_mut();
+        let c = &mut *guard;
+        let n = self.markers.len();
+        if c.start.len() != n + 1 {
+            c.start.clear();
+            c.start.push(0);
+            for mk in &self.markers {
+                let last = *c.start.last().unwrap_or(&0);
+                c.start.push(last + mk.n_columns());
+            }
+            let zero = JacobianColumn {
+                dof: 0,
+                lin: V3::zeros(),
+                ang: V3::zeros(),
+            };
+            c.cols.clear();
+            c.cols.resize(c.start[n], zero);
+            c.pose.clear();
+            c.pose.resize(n, Pose::identity());
+            c.valid = false;
+        }
+        if !c.valid || c.q.as_slice() != q {
+            c.q.clear();
+            c.q.extend_from_slice(q);
+            for (m, mk) in self.markers.iter().enumerate() {
+                let (a, b) = (c.start[m], c.start[m + 1]);
+                c.pose[m] = mk.pose_and_columns(q, &mut c.cols[a..b]);
+            }
+            c.valid = true;
+            c.evals_valid = false;
+        }
+        if let Some(t) = t {
+            if !c.evals_valid
+                || c.evals_t.to_bits() != t.to_bits()
+                || c.evals.len() != self.constraints.len()
+            {
+                c.evals.resize(self.constraints.len(), ConstraintEval::default());
+                let mut poses = [Pose::identity(); MAX_MARKERS];
+                for (s, ev) in self.constraints.iter().zip(c.evals.iter_mut()) {
+                    let ms = s.c.markers();
+                    for (k, m) in ms.iter().enumerate() {
+                        poses[k] = c.pose[m.0];
+                    }
+                    s.c.evaluate(t, &poses[..ms.len()], ev);
+                }
+                c.evals_t = t;
+                c.evals_valid = true;
+            }
+        }
+        guard
+    }
+
+    /// `λ_c Φ_c,q` of constraint slot `s` from its cached evaluation `ev`
+    /// and the cached marker columns (see [`System::constraint_force`]).
+    fn constraint_force_cached(
+        &self,
+        s: &ConstraintSlot,
+        ev: &ConstraintEval,
+        kc: &KinCache,
+        lambda: &[f64],
+        emit: &mut dyn FnMut(usize, f64),
+    ) {
+        for (mi, m) in s.c.markers().iter().enumerate() {
+            for col in kc.cols(*m) {
+                let mut val = 0.0;
+                for e in 0..s.c.n_eq() {
+                    if s.active[e] {
+                        let g = &ev.grad[e][mi];
+                        val += lambda[s.rows[e]] * (g.dp.dot(&col.lin) + g.dphi.dot(&col.ang));
+                    }
+                }
+                emit(col.dof, val);
+            }
+        }
+    }
+
     fn poses(&self, q: &[f64], ms: &[MarkerId], out: &mut [Pose; MAX_MARKERS]) {
         for (k, m) in ms.iter().enumerate() {
             out[k] = self.markers[m.0].pose(q);
@@ -994,16 +1119,16 @@ impl System {
     fn rotated_columns(
         &self,
         mk: &dyn MarkerKinematics,
-        q: &[f64],
+        cols: &[JacobianColumn],
         dv: Option<&[f64]>,
     ) -> Option<(usize, [JacobianColumn; 3])> {
         let s = self.slots.get(mk.body()?)?;
         let t = Self::slot_tangent(s, dv)?;
-        if mk.n_columns() < 6 {
+        if cols.len() < 6 {
             return None;
         }
         let o = s.v_off + 3;
-        let c = [mk.column(q, 3), mk.column(q, 4), mk.column(q, 5)];
+        let c = [cols[3], cols[4], cols[5]];
         if (0..3).any(|i| c[i].dof != o + i) {
             return None;
         }
@@ -1017,25 +1142,20 @@ impl System {
 
     /// `Φ_q`, with `dv`: `Φ_q T(dv)` (see `Dae::constraint_jacobian_on_increment`).
     fn constraint_jacobian_with(&self, t: f64, q: &[f64], dv: Option<&[f64]>, stamp: &mut Stamp) {
-        let mut poses = [Pose::identity(); MAX_MARKERS];
-        let mut ev = ConstraintEval::default();
         let mut rot: [Option<(usize, [JacobianColumn; 3])>; MAX_MARKERS] = [None; MAX_MARKERS];
-        for s in &self.constraints {
+        let kc = self.kinematics(q, Some(t));
+        for (s, ev) in self.constraints.iter().zip(&kc.evals) {
             let ms = s.c.markers();
-            self.poses(q, ms, &mut poses);
-            s.c.evaluate(t, &poses[..ms.len()], &mut ev);
             for (mi, m) in ms.iter().enumerate() {
-                rot[mi] = self.rotated_columns(&*self.markers[m.0], q, dv);
+                rot[mi] = self.rotated_columns(&*self.markers[m.0], kc.cols(*m), dv);
             }
             for e in 0..s.c.n_eq() {
                 if !s.active[e] {
                     continue;
                 }
                 for (mi, m) in ms.iter().enumerate() {
-                    let mk = &self.markers[m.0];
                     let g = &ev.grad[e][mi];
-                    for kc in 0..mk.n_columns() {
-                        let col = mk.column(q, kc);
+                    for col in kc.cols(*m) {
                         let val = g.dp.dot(&col.lin) + g.dphi.dot(&col.ang);
                         match &rot[mi] {
                             // Φ_q T in the constraint rows; the mirrored
@@ -1102,6 +1222,7 @@ impl System {
         let mut rot: [Option<(usize, [JacobianColumn; 3])>; MAX_FORCE_MARKERS] =
             [None; MAX_FORCE_MARKERS];
         let recording = stamp.is_recording();
+        let kin = self.kinematics(q, None);
         for fe in &self.forces {
             let ms = fe.markers();
             let m = ms.len();
@@ -1109,9 +1230,9 @@ impl System {
             let mut split = false;
             if !recording {
                 for (k, mk) in ms.iter().enumerate() {
-                    states[k] = self.markers[mk.0].state(q, v);
+                    states[k] = kin.state(*mk, v);
                     rot[k] = if f.stiffness != 0.0 {
-                        self.rotated_columns(&*self.markers[mk.0], q, dv)
+                        self.rotated_columns(&*self.markers[mk.0], kin.cols(*mk), dv)
                     } else {
                         None
                     };
@@ -1140,16 +1261,12 @@ impl System {
                     val
                 };
             for (a, ma) in ms.iter().enumerate() {
-                let mka = &self.markers[ma.0];
-                for ka in 0..mka.n_columns() {
-                    let ca = mka.column(q, ka);
+                for ca in kin.cols(*ma) {
                     for (b, mb) in ms.iter().enumerate() {
-                        let mkb = &self.markers[mb.0];
-                        for kb in 0..mkb.n_columns() {
-                            let cb = mkb.column(q, kb);
+                        for &cb in kin.cols(*mb) {
                             let mut val = 0.0;
                             if !recording {
-                                val = entry(&ca, &cb, a, b, &kmat);
+                                val = entry(ca, &cb, a, b, &kmat);
                                 if split {
                                     let cbt = match &rot[b] {
                                         Some((o, tc)) if cb.dof >= *o && cb.dof < o + 3 => {
@@ -1157,7 +1274,7 @@ impl System {
                                         }
                                         _ => cb,
                                     };
-                                    val += entry(&ca, &cbt, a, b, &kstiff);
+                                    val += entry(ca, &cbt, a, b, &kstiff);
                                 }
                             }
                             stamp.add(ca.dof, cb.dof, val);
@@ -1166,6 +1283,7 @@ impl System {
                 }
             }
         }
+        drop(kin);
         // Constraints: geometric stiffness ∂(Φ_qᵀ λ)/∂q by central
         // differences over the bodies each constraint touches.
         let mut guard = self.scratch.borrow_mut();
@@ -1321,32 +1439,27 @@ impl Dae for System {
             omega: V3::zeros(),
         }; MAX_FORCE_MARKERS];
         let mut w = [Wrench::default(); MAX_FORCE_MARKERS];
+        let kc = self.kinematics(q, Some(t));
         for f in &self.forces {
             let ms = f.markers();
             for (k, m) in ms.iter().enumerate() {
-                states[k] = self.markers[m.0].state(q, v);
+                states[k] = kc.state(*m, v);
             }
             f.wrenches(t, &states[..ms.len()], &mut w[..ms.len()]);
             for (k, m) in ms.iter().enumerate() {
-                let mk = &self.markers[m.0];
-                for kc in 0..mk.n_columns() {
-                    let col = mk.column(q, kc);
+                for col in kc.cols(*m) {
                     r[col.dof] -= col.lin.dot(&w[k].force) + col.ang.dot(&w[k].torque);
                 }
             }
         }
-        for s in &self.constraints {
-            self.constraint_force(s, t, q, lambda, &mut |dof, val| r[dof] += val);
+        for (s, ev) in self.constraints.iter().zip(&kc.evals) {
+            self.constraint_force_cached(s, ev, &kc, lambda, &mut |dof, val| r[dof] += val);
         }
     }
 
     fn constraints_into(&self, t: f64, q: &[f64], phi: &mut [f64]) {
-        let mut poses = [Pose::identity(); MAX_MARKERS];
-        let mut ev = ConstraintEval::default();
-        for s in &self.constraints {
-            let ms = s.c.markers();
-            self.poses(q, ms, &mut poses);
-            s.c.evaluate(t, &poses[..ms.len()], &mut ev);
+        let kc = self.kinematics(q, Some(t));
+        for (s, ev) in self.constraints.iter().zip(&kc.evals) {
             for e in 0..s.c.n_eq() {
                 if s.active[e] {
                     phi[s.rows[e]] = ev.phi[e];
@@ -1356,12 +1469,8 @@ impl Dae for System {
     }
 
     fn constraint_rate_into(&self, t: f64, q: &[f64], phi_t: &mut [f64]) {
-        let mut poses = [Pose::identity(); MAX_MARKERS];
-        let mut ev = ConstraintEval::default();
-        for s in &self.constraints {
-            let ms = s.c.markers();
-            self.poses(q, ms, &mut poses);
-            s.c.evaluate(t, &poses[..ms.len()], &mut ev);
+        let kc = self.kinematics(q, Some(t));
+        for (s, ev) in self.constraints.iter().zip(&kc.evals) {
             for e in 0..s.c.n_eq() {
                 if s.active[e] {
                     phi_t[s.rows[e]] = ev.phi_t[e];
@@ -1422,6 +1531,9 @@ impl Dae for System {
     }
 
     fn step_accepted(&mut self, _t: f64, q: &[f64], _v: &[f64]) -> Result<()> {
+        // Constraint state (unwrapped angles) may change: the cached
+        // equations no longer hold.
+        self.kin.get_mut().evals_valid = false;
         let mut poses = [Pose::identity(); MAX_MARKERS];
         for i in 0..self.constraints.len() {
             let n = self.constraints[i].c.markers().len();
