@@ -844,7 +844,8 @@ impl System {
                 || c.evals_t.to_bits() != t.to_bits()
                 || c.evals.len() != self.constraints.len()
             {
-                c.evals.resize(self.constraints.len(), ConstraintEval::default());
+                c.evals
+                    .resize(self.constraints.len(), ConstraintEval::default());
                 let mut poses = [Pose::identity(); MAX_MARKERS];
                 for (s, ev) in self.constraints.iter().zip(c.evals.iter_mut()) {
                     let ms = s.c.markers();
