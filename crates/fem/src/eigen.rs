@@ -222,7 +222,7 @@ pub fn solve(
                 stats.bracket_factorizations = stats.factorizations;
                 let mut o = opts.clone();
                 o.want = Want::Below(bound);
-                let mut modes = solve_below(k, m, &o, shifted, stats, t0)?;
+                let mut modes = solve_below(k, m, &o, shifted, scale, stats, t0)?;
                 modes.eigenvalues.truncate(c);
                 modes.residuals.truncate(c);
                 if modes.vectors.ncols() > c {
@@ -232,7 +232,7 @@ pub fn solve(
             }
         }
     }
-    solve_below(k, m, opts, shifted, stats, t0)
+    solve_below(k, m, opts, shifted, scale, stats, t0)
 }
 
 /// A bound λ̄ with at least `c` eigenvalues below it and, where the
@@ -303,6 +303,7 @@ fn solve_below(
     m: SparseColMatRef<'_, usize, f64>,
     opts: &EigenOptions,
     mut shifted: ShiftedMatrix,
+    scale: f64,
     mut stats: EigenStats,
     t0: Instant,
 ) -> Result<Modes, EigenError> {
@@ -315,7 +316,6 @@ fn solve_below(
         stats,
     };
     let kmax = max_abs(k);
-    let scale = diag_ratio_max(k, m);
     let hi = match opts.want {
         Want::Below(l) => Some(l),
         Want::First(_) => None,
@@ -581,7 +581,7 @@ pub fn sym_matmat_into(
             let j = j0 + jj;
             let mut acc = [0.0; B];
             for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                let xi: &[f64; B] = xr[i * B..i * B + B].try_into().unwrap_or(&[0.0; B]);
+                let xi = &xr[i * B..i * B + B];
                 for c in 0..B {
                     acc[c] += v * xi[c];
                 }

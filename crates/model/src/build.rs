@@ -1568,8 +1568,10 @@ impl Built {
     /// bearing axis that makes its mesh's relative velocity ẋ vanish (ẋ is
     /// linear in the spin, so one probe gives the slope), then the
     /// constraints are re-projected; sweeps in model order until every ẋ
-    /// is below 10⁻⁹ of the largest pitch-line speed (a chain of meshes
-    /// through fixed joints and couplers converges in a few sweeps).
+    /// is below 10⁻⁹ of the largest mesh rate seen (the first sweep's,
+    /// which for a wheel at rest is the pitch-line speed), floored at the
+    /// rate of a 1 mrad/s wheel spin; a chain of meshes through fixed
+    /// joints and couplers converges in a few sweeps.
     fn spin_through_gears(&self, item: &str, q: &[f64], v: &mut [f64]) -> Result<(), BuildError> {
         if self.gears.is_empty() {
             return Ok(());

@@ -114,6 +114,9 @@ value = "1500 rpm"
         rate("output_bearing"),
     );
     let r = 23.0 / 35.0;
+    // Pitch radius of the 23-tooth pinion, d/2 = 59.169 mm / 2
+    // (models/gear_fourth.toml, tip-diameter provenance line).
+    let r_pinion = 0.0295845;
     assert!((wp - w).abs() < 1e-9 * w, "pinion {wp} vs {w}");
     assert!((ww - w * r).abs() < 1e-6 * w, "wheel {ww} vs {}", w * r);
     assert!(
@@ -124,7 +127,7 @@ value = "1500 rpm"
     for g in 0..2 {
         let o = b.gear_output(g, &init.q, &init.v);
         assert!(
-            o.x_rate.abs() < 1e-8 * w * 0.03,
+            o.x_rate.abs() < 1e-8 * w * r_pinion,
             "mesh {g}: x_rate {}",
             o.x_rate
         );
