@@ -233,19 +233,42 @@ impl Stamp {
     }
 }
 
-/// Sparse LU of a stamped matrix: the symbolic analysis (fill-reducing
-/// ordering, elimination structure) is done once for the pattern, the
-/// numeric factorisation on every refresh, into reused storage.
+/// Systems up to this dimension are factorised densely: below it a dense
+/// LU with partial pivoting costs fewer instructions per solve than the
+/// sparse one's permutations and supernode dispatch (measured on the
+/// 44-unknown seed-000 rig, crates/mbd/DESIGN.md § Performance).
+pub const DENSE_LU_MAX: usize = 64;
+
+/// LU of a stamped matrix. Above [`DENSE_LU_MAX`] unknowns it is sparse:
+/// the symbolic analysis (fill-reducing ordering, elimination structure) is
+/// done once for the pattern, the numeric factorisation on every refresh,
+/// into reused storage. Up to it the matrix is expanded into a reused dense
+/// buffer and factorised with partial pivoting.
 pub struct SparseLu {
-    symbolic: SymbolicLu<u32>,
-    numeric: NumericLu<u32, f64>,
+    backend: Backend,
     mem: MemBuffer,
     factored: bool,
+}
+
+enum Backend {
+    Sparse {
+        symbolic: SymbolicLu<u32>,
+        numeric: Box<NumericLu<u32, f64>>,
+    },
+    Dense {
+        lu: faer::Mat<f64>,
+        perm: Vec<u32>,
+        perm_inv: Vec<u32>,
+        /// Largest magnitude in each column of the matrix, the scale of the
+        /// singularity test.
+        col_max: Vec<f64>,
+    },
 }
 
 impl core::fmt::Debug for SparseLu {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("SparseLu")
+            .field("dense", &matches!(self.backend, Backend::Dense { .. }))
             .field("factored", &self.factored)
             .finish()
     }
@@ -255,6 +278,43 @@ impl SparseLu {
     /// Symbolic analysis of the pattern of `stamp` (which must have finished
     /// recording).
     pub fn new(stamp: &Stamp) -> Result<Self> {
+        Self::with_dense_max(stamp, DENSE_LU_MAX)
+    }
+
+    /// As [`SparseLu::new`], factorising densely up to `dense_max` unknowns
+    /// (0: always sparse).
+    pub fn with_dense_max(stamp: &Stamp, dense_max: usize) -> Result<Self> {
+        let n = stamp.n;
+        let workspace = |req| {
+            MemBuffer::try_new(req).map_err(|_| MbdError::Decomposition {
+                what: "LU workspace",
+            })
+        };
+        if n <= dense_max {
+            let req = StackReq::or(
+                faer::linalg::lu::partial_pivoting::factor::lu_in_place_scratch::<u32, f64>(
+                    n,
+                    n,
+                    Par::Seq,
+                    Default::default(),
+                ),
+                faer::linalg::lu::partial_pivoting::solve::solve_in_place_scratch::<u32, f64>(
+                    n,
+                    1,
+                    Par::Seq,
+                ),
+            );
+            return Ok(Self {
+                backend: Backend::Dense {
+                    lu: faer::Mat::zeros(n, n),
+                    perm: vec![0; n],
+                    perm_inv: vec![0; n],
+                    col_max: vec![0.0; n],
+                },
+                mem: workspace(req)?,
+                factored: false,
+            });
+        }
         let symbolic = factorize_symbolic_lu(stamp.symbolic(), LuSymbolicParams::default())
             .map_err(|_| MbdError::Decomposition {
                 what: "symbolic sparse LU",
@@ -263,13 +323,12 @@ impl SparseLu {
             symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
         );
-        let mem = MemBuffer::try_new(req).map_err(|_| MbdError::Decomposition {
-            what: "sparse LU workspace",
-        })?;
         Ok(Self {
-            symbolic,
-            numeric: NumericLu::new(),
-            mem,
+            backend: Backend::Sparse {
+                symbolic,
+                numeric: Box::new(NumericLu::new()),
+            },
+            mem: workspace(req)?,
             factored: false,
         })
     }
@@ -277,12 +336,47 @@ impl SparseLu {
     /// Numeric factorisation of the current values of `stamp`. Returns
     /// `false` if the matrix is singular.
     pub fn factor(&mut self, stamp: &Stamp) -> bool {
-        let a = SparseColMatRef::new(stamp.symbolic(), &stamp.values);
         let stack = MemStack::new(&mut self.mem);
-        let ok = self
-            .symbolic
-            .factorize_numeric_lu(&mut self.numeric, a, Par::Seq, stack, Default::default())
-            .is_ok();
+        let ok = match &mut self.backend {
+            Backend::Sparse { symbolic, numeric } => {
+                let a = SparseColMatRef::new(stamp.symbolic(), &stamp.values);
+                symbolic
+                    .factorize_numeric_lu(numeric, a, Par::Seq, stack, Default::default())
+                    .is_ok()
+            }
+            Backend::Dense {
+                lu,
+                perm,
+                perm_inv,
+                col_max,
+            } => {
+                lu.fill(0.0);
+                for j in 0..stamp.n {
+                    let mut m = 0.0f64;
+                    for k in stamp.col_ptr[j] as usize..stamp.col_ptr[j + 1] as usize {
+                        lu[(stamp.row_idx[k] as usize, j)] += stamp.values[k];
+                        m = m.max(stamp.values[k].abs());
+                    }
+                    col_max[j] = m;
+                }
+                faer::linalg::lu::partial_pivoting::factor::lu_in_place(
+                    lu.as_mut(),
+                    perm,
+                    perm_inv,
+                    Par::Seq,
+                    stack,
+                    Default::default(),
+                );
+                // A singular matrix leaves a pivot at round-off level of
+                // its column (exactly zero only by luck); bad input leaves a
+                // non-finite one.
+                let tiny = stamp.n as f64 * f64::EPSILON;
+                (0..stamp.n).all(|i| {
+                    let p = lu[(i, i)].abs();
+                    p.is_finite() && p > tiny * col_max[i]
+                })
+            }
+        };
         self.factored = ok;
         ok
     }
@@ -295,10 +389,112 @@ impl SparseLu {
             return false;
         }
         let n = b.len();
-        let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(&self.symbolic, &self.numeric);
         let stack = MemStack::new(&mut self.mem);
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
-        lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+        match &self.backend {
+            Backend::Sparse { symbolic, numeric } => {
+                let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(symbolic, numeric);
+                lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+            }
+            Backend::Dense {
+                lu, perm, perm_inv, ..
+            } => {
+                // `perm`/`perm_inv` are the inverse pair written by `lu_in_place`.
+                let p = faer::perm::PermRef::new_checked(perm, perm_inv, n);
+                faer::linalg::lu::partial_pivoting::solve::solve_in_place_with_conj(
+                    lu.as_ref(),
+                    lu.as_ref(),
+                    p,
+                    Conj::No,
+                    rhs,
+                    Par::Seq,
+                    stack,
+                );
+            }
+        }
         b.iter().all(|x| x.is_finite())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A saddle-point matrix [[K, Gᵀ], [G, 0]] as the integrator builds it:
+    /// K a tridiagonal spring chain plus mass, G picks differences of
+    /// neighbouring coordinates. The zero block forces row pivoting.
+    fn saddle(nk: usize, nc: usize, singular: bool) -> Stamp {
+        let n = nk + nc;
+        let mut st = Stamp::new(n);
+        for pass in 0..2 {
+            if pass == 1 {
+                st.begin_values();
+            }
+            for i in 0..nk {
+                st.add(i, i, 2.0 + 0.1 * i as f64);
+                if i + 1 < nk {
+                    st.add(i, i + 1, -1.0);
+                    st.add(i + 1, i, -1.0);
+                }
+            }
+            st.set_block(nk, 0, true);
+            for c in 0..nc {
+                // With `singular`, the last constraint row repeats the first.
+                let j = if singular && c == nc - 1 { 0 } else { 2 * c };
+                st.add(c, j, 1.0);
+                st.add(c, j + 1, -1.0);
+            }
+            st.set_block(0, 0, false);
+            if pass == 0 {
+                st.finish_recording().unwrap();
+            } else {
+                st.end_values().unwrap();
+            }
+        }
+        st
+    }
+
+    #[test]
+    fn dense_and_sparse_solve_agree() {
+        // Reference: the defining equation A x = b (residual to round-off),
+        // and the independent sparse factorisation of the same matrix.
+        let st = saddle(30, 12, false);
+        let n = st.dim();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin() + 0.1).collect();
+        let mut xs = Vec::new();
+        for dense_max in [n, 0] {
+            let mut lu = SparseLu::with_dense_max(&st, dense_max).unwrap();
+            assert!(lu.factor(&st));
+            let mut x = b.clone();
+            assert!(lu.solve_in_place(&mut x));
+            let mut ax = vec![0.0; n];
+            st.mul_vec_into(&x, &mut ax);
+            let res = ax
+                .iter()
+                .zip(&b)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(res < 1e-12, "dense_max {dense_max}: residual {res:e}");
+            xs.push(x);
+        }
+        let diff = xs[0]
+            .iter()
+            .zip(&xs[1])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(diff < 1e-11, "dense vs sparse {diff:e}");
+    }
+
+    #[test]
+    fn dense_lu_reports_singular_matrix() {
+        // Two equal constraint rows: rank-deficient, no solution exists.
+        let st = saddle(30, 12, true);
+        let mut lu = SparseLu::with_dense_max(&st, 0).unwrap();
+        let mut y = vec![1.0; st.dim()];
+        assert!(!(lu.factor(&st) && lu.solve_in_place(&mut y)));
+        let mut lu = SparseLu::with_dense_max(&st, st.dim()).unwrap();
+        assert!(!lu.factor(&st));
+        let mut x = vec![1.0; st.dim()];
+        assert!(!lu.solve_in_place(&mut x));
     }
 }

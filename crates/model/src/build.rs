@@ -1147,6 +1147,7 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
         rho_inf: is.rho_inf,
         h,
         control,
+        newton_tol: is.newton_tol,
         ..IntegratorOptions::default()
     };
     Ok(Built {

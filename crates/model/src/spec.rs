@@ -572,6 +572,10 @@ pub struct IntegratorSpec {
     pub max_step: Option<Quantity>,
     #[serde(default)]
     pub tolerance: Option<Quantity>,
+    /// Newton stopping tolerance, relative to the step's displacement
+    /// (default 1e-10).
+    #[serde(default)]
+    pub newton_tol: Option<Quantity>,
     /// `fixed` or `adaptive` (default).
     #[serde(default)]
     pub mode: Option<Spanned<String>>,

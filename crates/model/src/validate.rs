@@ -1454,6 +1454,19 @@ impl Validator {
                 {
                     integ.tolerance = t;
                 }
+                if let Some(t) =
+                    self.opt_quantity(src, &it, "integrator.newton_tol", &is.newton_tol, Dim::NONE)
+                {
+                    if !(t > 0.0 && t < 1.0) {
+                        self.err(
+                            src,
+                            &is.newton_tol.as_ref().unwrap().span,
+                            it.clone(),
+                            format!("newton_tol must lie in (0, 1), got {t}"),
+                        );
+                    }
+                    integ.newton_tol = t;
+                }
                 if let Some(m) = &is.mode {
                     integ.mode = match m.get_ref().as_str() {
                         "fixed" => StepMode::Fixed,
