@@ -97,6 +97,163 @@ pub fn project_velocities<D: Dae>(dae: &D, t: f64, q: &[f64], v: &mut [f64]) -> 
     Ok(())
 }
 
+/// Velocities of steady motion at `(t, q)`: the `v` that satisfies the
+/// velocity constraints `Φ_q v + Φ_t = 0` together with the extra linear
+/// rows `A v = b` (prescribed joint speeds, gear mesh rates; least squares
+/// where the rows conflict) and, among all such `v`, minimises
+/// first `½ vᵀ K v`, then `½ vᵀ M v`. `K` is the symmetric part of the force elements'
+/// tangent stiffness (central differences of the residual in q at v = 0),
+/// `M` the mass matrix (differences in v̇, exact). So every elastic element
+/// that the rows leave free to follow is given zero deformation rate — a
+/// shaft behind a stiff bushing spins with the shaft in front of it — and
+/// whatever neither the rows nor an elastic element fixes takes the least
+/// kinetic energy (a second minimisation on what the first leaves free).
+///
+/// `a` is row-major, `b.len()` rows of `sizes().n_v`. Returns `v` and the
+/// residual of each extra row (so the caller can name a row that could not
+/// be met).
+pub fn steady_velocities<D: Dae>(
+    dae: &D,
+    t: f64,
+    q: &[f64],
+    a: &[f64],
+    b: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let s = dae.sizes();
+    let (nv, nc, na) = (s.n_v, s.n_c, b.len());
+    if a.len() != na * nv {
+        return Err(MbdError::Dimension {
+            what: "steady-velocity rows",
+            expected: na * nv,
+            got: a.len(),
+        });
+    }
+    // K by central differences of the residual in q, M by differences in v̇.
+    let zv = vec![0.0; nv];
+    let zc = vec![0.0; nc];
+    let eval = |qq: &[f64], vd: &[f64], out: &mut [f64]| {
+        let x = DaePoint {
+            t,
+            q: qq,
+            v: &zv,
+            vdot: vd,
+            lambda: &zc,
+        };
+        dae.residual_into(&x, out);
+    };
+    let (mut rp, mut rm, mut r0) = (vec![0.0; nv], vec![0.0; nv], vec![0.0; nv]);
+    let mut qp = q.to_vec();
+    let mut dv = vec![0.0; nv];
+    let mut k = Mat::<f64>::zeros(nv, nv);
+    let mut m = Mat::<f64>::zeros(nv, nv);
+    let dq = 1e-6;
+    eval(q, &zv, &mut r0);
+    for j in 0..nv {
+        dv[j] = dq;
+        dae.retract_into(q, &dv, &mut qp);
+        eval(&qp, &zv, &mut rp);
+        dv[j] = -dq;
+        dae.retract_into(q, &dv, &mut qp);
+        eval(&qp, &zv, &mut rm);
+        for i in 0..nv {
+            k[(i, j)] = (rp[i] - rm[i]) / (2.0 * dq);
+        }
+        dv[j] = 1.0;
+        eval(q, &dv, &mut rp);
+        dv[j] = 0.0;
+        for i in 0..nv {
+            m[(i, j)] = rp[i] - r0[i];
+        }
+    }
+    let ksym = Mat::from_fn(nv, nv, |i, j| 0.5 * (k[(i, j)] + k[(j, i)]));
+    let msym = Mat::from_fn(nv, nv, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]));
+    // Hard rows C v = d: the velocity constraints, then the caller's rows.
+    let bd = stamped_constraint_jacobian(dae, t, q)?;
+    let mut phi_t = vec![0.0; nc];
+    dae.constraint_rate_into(t, q, &mut phi_t);
+    let rows = nc + na;
+    let c = Mat::from_fn(rows, nv, |i, j| {
+        if i < nc {
+            bd[i * nv + j]
+        } else {
+            a[(i - nc) * nv + j]
+        }
+    });
+    let d: Vec<f64> = phi_t.iter().map(|x| -x).chain(b.iter().copied()).collect();
+    // v = v_p + N z: v_p the least-norm solution of the rows, N a basis of
+    // their null space (full SVD), z minimising the energy on it.
+    let svd = c
+        .svd()
+        .map_err(|_| MbdError::Decomposition { what: "SVD" })?;
+    let (u, sv, vv) = (svd.U(), svd.S().column_vector(), svd.V());
+    let smax = (0..sv.nrows()).map(|i| sv[i]).fold(0.0f64, f64::max);
+    let rank = (0..sv.nrows()).filter(|&i| sv[i] > 1e-10 * smax).count();
+    let mut vp = vec![0.0; nv];
+    for kk in 0..rank {
+        let mut cc = 0.0;
+        for i in 0..rows {
+            cc += u[(i, kk)] * d[i];
+        }
+        cc /= sv[kk];
+        for (j, x) in vp.iter_mut().enumerate() {
+            *x += vv[(j, kk)] * cc;
+        }
+    }
+    // On the null space N of the rows: first the least elastic energy
+    // rate (z minimising (v_p + N z)ᵀ K (v_p + N z)), then, on the null
+    // space Z of NᵀKN left free by it, the least kinetic energy. Two
+    // levels rather than K + εM, so that no ε trades a soft bushing's
+    // rate against a heavy part's inertia.
+    let nz = nv - rank;
+    let mut v = vp.clone();
+    if nz > 0 {
+        let n = Mat::from_fn(nv, nz, |i, j| vv[(i, rank + j)]);
+        let vpm = Mat::from_fn(nv, 1, |i, _| vp[i]);
+        let gk = n.transpose() * (&ksym * &n);
+        let gk = Mat::from_fn(nz, nz, |i, j| 0.5 * (gk[(i, j)] + gk[(j, i)]));
+        let fk = n.transpose() * (&ksym * &vpm);
+        let eig =
+            gk.self_adjoint_eigen(faer::Side::Lower)
+                .map_err(|_| MbdError::Decomposition {
+                    what: "eigen decomposition of the reduced stiffness",
+                })?;
+        let (lam, w) = (eig.S().column_vector(), eig.U());
+        let lmax = (0..nz).map(|i| lam[i].abs()).fold(0.0f64, f64::max);
+        let free: Vec<usize> = (0..nz).filter(|&i| lam[i].abs() <= 1e-10 * lmax).collect();
+        let mut z = vec![0.0; nz];
+        for i in 0..nz {
+            if lam[i].abs() > 1e-10 * lmax {
+                let c = -(0..nz).map(|r| w[(r, i)] * fk[(r, 0)]).sum::<f64>() / lam[i];
+                for (r, zr) in z.iter_mut().enumerate() {
+                    *zr += w[(r, i)] * c;
+                }
+            }
+        }
+        if !free.is_empty() {
+            // y minimising (v₁ + N W_f y)ᵀ M (v₁ + N W_f y), v₁ = v_p + N z.
+            let nf = Mat::from_fn(nz, free.len(), |r, c| w[(r, free[c])]);
+            let b2 = &n * &nf;
+            let v1 = Mat::from_fn(nv, 1, |i, _| {
+                vp[i] + (0..nz).map(|j| n[(i, j)] * z[j]).sum::<f64>()
+            });
+            let gm = b2.transpose() * (&msym * &b2);
+            let fm = b2.transpose() * (&msym * &v1);
+            let rhs: Vec<f64> = (0..free.len()).map(|i| -fm[(i, 0)]).collect();
+            let y = pinv_solve(&gm, &rhs, 1e-14)?;
+            for (r, zr) in z.iter_mut().enumerate() {
+                *zr += (0..free.len()).map(|c| nf[(r, c)] * y[c]).sum::<f64>();
+            }
+        }
+        for (i, x) in v.iter_mut().enumerate() {
+            *x += (0..nz).map(|j| n[(i, j)] * z[j]).sum::<f64>();
+        }
+    }
+    let res = (0..na)
+        .map(|i| (0..nv).map(|j| a[i * nv + j] * v[j]).sum::<f64>() - b[i])
+        .collect();
+    Ok((v, res))
+}
+
 /// Static equilibrium at time `t`: Newton on `g(q, 0, t) + Φ_qᵀ λ = 0`,
 /// `Φ = 0` with the tangent stiffness by central differences of the
 /// residual and least-squares steps (redundant constraints and

@@ -1538,23 +1538,14 @@ impl Built {
                 )?;
             }
             InitialState::Assembled | InitialState::Given => {
-                for &(j, w) in &self.speeds {
-                    let h = &self.joints[j];
-                    if let Some(b) = h.frame_i {
-                        let (qo, vo) = self.offsets(b);
-                        let sj = sys.marker_state(h.marker_j, &q, &v);
-                        let r = clonk_mbd::marker::body_rotation(&q, qo);
-                        let om = r.transpose() * (sj.pose.axis(2) * w);
-                        for k in 0..3 {
-                            v[vo + 3 + k] += om[k];
-                        }
-                    }
+                if self.speeds.is_empty() {
+                    mbd(
+                        &item,
+                        clonk_mbd::assembly::project_velocities(sys, 0.0, &q, &mut v),
+                    )?;
+                } else {
+                    v = self.steady_velocities(&item, &q)?;
                 }
-                mbd(
-                    &item,
-                    clonk_mbd::assembly::project_velocities(sys, 0.0, &q, &mut v),
-                )?;
-                self.spin_through_gears(&item, &q, &mut v)?;
             }
         }
         Ok(InitialValues { q, v, lambda })
@@ -1562,75 +1553,76 @@ impl Built {
 }
 
 impl Built {
-    /// Gear meshes are force elements, not constraints, so the velocity
-    /// projection does not carry a joint speed across them: a driveline
-    /// started at speed would have its downstream shafts at rest and hit
-    /// every flank at t = 0. Each wheel is given the spin about its
-    /// bearing axis that makes its mesh's relative velocity ẋ vanish (ẋ is
-    /// linear in the spin, so one probe gives the slope), then the
-    /// constraints are re-projected; sweeps in model order until every ẋ
-    /// is below 10⁻⁹ of the largest mesh rate seen (the first sweep's,
-    /// which for a wheel at rest is the pitch-line speed), floored at the
-    /// rate of a 1 mrad/s wheel spin; a chain of meshes through fixed
-    /// joints and couplers converges in a few sweeps.
-    fn spin_through_gears(&self, item: &str, q: &[f64], v: &mut [f64]) -> Result<(), BuildError> {
-        if self.gears.is_empty() {
-            return Ok(());
-        }
+    /// Velocities of steady motion at the prescribed joint speeds: the
+    /// joint speeds and a zero rate of every gear mesh are rows that `v`
+    /// must meet, the joints hold exactly, and every elastic force element
+    /// the rows leave free takes zero deformation rate
+    /// (`clonk_mbd::assembly::steady_velocities`). Gear meshes and bushings
+    /// are force elements, not constraints, so a plain velocity projection
+    /// would leave every shaft behind a gear pair or a bolted flange at
+    /// rest. A row that cannot be met (a wheel without a free bearing, two
+    /// speeds on one shaft) is an error naming it.
+    fn steady_velocities(&self, item: &str, q: &[f64]) -> Result<Vec<f64>, BuildError> {
         let sys = &self.system;
-        let spin = |part: usize, axis: V3, w: f64, v: &mut [f64]| {
-            if let Some(b) = self.parts[part] {
-                let (qo, vo) = self.offsets(b);
-                let r = clonk_mbd::marker::body_rotation(q, qo);
-                let om = r.transpose() * (axis * w);
-                for k in 0..3 {
-                    v[vo + 3 + k] += om[k];
-                }
-            }
-        };
+        let nv = sys.sizes().n_v;
+        let mut rows: Vec<f64> = Vec::new();
+        let mut rhs: Vec<f64> = Vec::new();
+        let mut names: Vec<String> = Vec::new();
         let mut scale = 0.0f64;
-        for _sweep in 0..50 {
-            let mut worst = 0.0f64;
-            for (gi, g) in self.gears.iter().enumerate() {
-                let wheel_marker = g.element.markers()[3];
-                let o = self.gear_output(gi, q, v);
-                let axis = sys.marker_state(wheel_marker, q, v).pose.axis(2);
-                let mut v1 = v.to_vec();
-                spin(g.parts[1], axis, 1.0, &mut v1);
-                let slope = self.gear_output(gi, q, &v1).x_rate - o.x_rate;
-                scale = scale.max(o.x_rate.abs()).max(slope.abs() * 1e-3);
-                worst = worst.max(o.x_rate.abs());
-                if slope.abs() > 1e-12 {
-                    spin(g.parts[1], axis, -o.x_rate / slope, v);
-                }
+        let mut e = vec![0.0; nv];
+        for &(j, w) in &self.speeds {
+            let h = &self.joints[j];
+            for k in 0..nv {
+                e[k] = 1.0;
+                let rate = if h.kind == FileJointKind::Translational {
+                    let si = sys.marker_state(h.marker_i, q, &e);
+                    let sj = sys.marker_state(h.marker_j, q, &e);
+                    (si.vel - sj.vel).dot(&sj.pose.axis(2))
+                } else {
+                    self.joint_rate(j, q, &e)
+                };
+                rows.push(rate);
+                e[k] = 0.0;
             }
-            mbd(
-                item,
-                clonk_mbd::assembly::project_velocities(sys, 0.0, q, v),
-            )?;
-            if worst <= 1e-9 * scale.max(1e-30) {
-                return Ok(());
-            }
+            rhs.push(w);
+            names.push(format!("joint `{}` speed {w:.6e}", h.name));
+            scale = scale.max(w.abs());
         }
-        let names: Vec<String> = self
-            .gears
+        let zero = vec![0.0; nv];
+        for (gi, g) in self.gears.iter().enumerate() {
+            let x0 = self.gear_output(gi, q, &zero).x_rate;
+            for k in 0..nv {
+                e[k] = 1.0;
+                rows.push(self.gear_output(gi, q, &e).x_rate - x0);
+                e[k] = 0.0;
+            }
+            rhs.push(-x0);
+            names.push(format!("gear pair `{}` mesh rate 0", g.name));
+        }
+        let (v, res) = mbd(
+            item,
+            clonk_mbd::assembly::steady_velocities(sys, 0.0, q, &rows, &rhs),
+        )?;
+        // Rows are rates in rad/s (joints) or m/s (meshes, pitch radii of
+        // centimetres): 1e-9 of the largest prescribed speed, as rad/s or
+        // as m/s at a 1 m radius, is far below either.
+        let tol = 1e-9 * scale.max(1e-3);
+        let bad: Vec<String> = res
             .iter()
-            .enumerate()
-            .map(|(gi, g)| {
-                format!(
-                    "{} ẋ = {:.3e} m/s",
-                    g.name,
-                    self.gear_output(gi, q, v).x_rate
-                )
-            })
+            .zip(&names)
+            .filter(|(r, _)| r.abs() > tol)
+            .map(|(r, n)| format!("{n} missed by {r:.3e}"))
             .collect();
-        Err(unsupported(
-            item.to_string(),
-            format!(
-                "the initial speed cannot be carried through the gear meshes (after 50 sweeps: {}); a wheel without a free bearing?",
-                names.join(", ")
-            ),
-        ))
+        if !bad.is_empty() {
+            return Err(unsupported(
+                item.to_string(),
+                format!(
+                    "the initial speeds cannot all be met together ({}); a wheel without a free bearing, or two speeds on one shaft?",
+                    bad.join(", ")
+                ),
+            ));
+        }
+        Ok(v)
     }
 
     /// Largest diagonal entry of the tangent stiffness at `q` (a scale for

@@ -133,3 +133,101 @@ value = "1500 rpm"
         );
     }
 }
+
+/// A shaft behind a stiff bolted-flange bushing starts at the speed of the
+/// shaft in front of it, a radial-only centre-bearing bushing to ground and
+/// a pure drag damper (stiffness zero) do not hold it back, and the
+/// bushings start undeformed in rate.
+///
+/// Reference: steady rigid-body spin of the coupled pair (the bolted flange
+/// is a rigid coupling at steady speed: both shafts turn at the prescribed
+/// 1500 rpm, ω_b = ω_a, every bushing rate zero); the flange stiffness is
+/// that of models/three_piece_driveline.toml `flange_bolts`.
+#[test]
+fn initial_speed_crosses_stiff_bushings() {
+    let dir = std::env::temp_dir().join(format!("clonk_bush_spin_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("bush.toml");
+    let text = r#"
+[model]
+name = "bush"
+[[part]]
+name = "ground"
+ground = true
+[[part]]
+name = "front"
+mass = "2 kg"
+inertia = ["2e-3 kg m^2", "5e-3 kg m^2", "5e-3 kg m^2"]
+[[part]]
+name = "rear"
+mass = "6 kg"
+inertia = ["9e-3 kg m^2", "4e-2 kg m^2", "4e-2 kg m^2"]
+position = [0.3, 0, 0]
+[[joint]]
+name = "front_bearing"
+kind = "revolute"
+i = "front"
+j = "ground"
+axis = [1, 0, 0]
+[[joint]]
+name = "rear_bearing"
+kind = "revolute"
+i = "rear"
+j = "ground"
+at = [0.3, 0, 0]
+axis = [1, 0, 0]
+[[force]]
+name = "flange"
+kind = "bushing"
+i = "front"
+j = "rear"
+stiffness6 = [1e9, 1e9, 1e9, 1e7, 1e7, 1e7]
+damping6 = [1e3, 1e3, 1e3, 10, 10, 10]
+[[force]]
+name = "centre_bearing"
+kind = "bushing"
+i = "rear"
+j = "ground"
+stiffness6 = [2e6, 2e6, 2e6, 0, 0, 0]
+damping6 = [200, 200, 200, 0, 0, 0]
+[[force]]
+name = "drag"
+kind = "bushing"
+i = "rear"
+j = "ground"
+stiffness6 = [0, 0, 0, 0, 0, 0]
+damping6 = [0, 0, 0, 0.5, 0.5, 0.5]
+[[load_case]]
+name = "run"
+duration = "1 ms"
+initial = "assembled"
+[[load_case.speed]]
+joint = "front_bearing"
+value = "1500 rpm"
+"#;
+    std::fs::write(&p, text).unwrap();
+    let m = clonk_model::load(&p).unwrap_or_else(|e| panic!("{e}"));
+    let b = clonk_model::build(&m, "run").unwrap_or_else(|e| panic!("{e}"));
+    let init = b.initial_state().unwrap();
+    let w = 1500.0 * std::f64::consts::PI / 30.0;
+    let rate = |name: &str| {
+        let j = m.joints.iter().position(|j| j.name == name).unwrap();
+        b.joint_rate(j, &init.q, &init.v)
+    };
+    let (wf, wr) = (rate("front_bearing"), rate("rear_bearing"));
+    assert!((wf - w).abs() < 1e-9 * w, "front {wf} vs {w}");
+    assert!((wr - w).abs() < 1e-9 * w, "rear {wr} vs {w}");
+    // Every body's velocity is a pure spin about x: no translation, no
+    // wobble (the bushings' translational rows are undeformed in rate).
+    let nv = init.v.len();
+    for k in 0..nv / 6 {
+        for c in 0..3 {
+            assert!(
+                init.v[6 * k + c].abs() < 1e-9 * w,
+                "body {k} v[{c}] = {}",
+                init.v[6 * k + c]
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
