@@ -350,8 +350,7 @@ impl ForceElement for Bushing {
         let ri = s[0].pose.r;
         let d = s[1].pose.p - s[0].pose.p;
         let delta = ri.transpose() * d;
-        let rel = nalgebra::Rotation3::from_matrix_unchecked(ri.transpose() * s[1].pose.r);
-        let theta = rel.scaled_axis();
+        let theta = crate::rotation::log_so3(&(ri.transpose() * s[1].pose.r));
         // Relative velocities in marker i axes (ω_i × d is the frame-motion part).
         let ddot = ri.transpose() * (s[1].vel - s[0].vel - s[0].omega.cross(&d));
         let w = ri.transpose() * (s[1].omega - s[0].omega);

@@ -42,3 +42,50 @@ pub fn tangent_operator(psi: &V3) -> M3 {
     };
     M3::identity() - s * a + s * s * b
 }
+
+/// Rotation vector θ = log(R) of a rotation matrix, robust at every angle:
+/// through the quaternion (Shepperd's method, so a matrix a few ulps off
+/// orthogonal is fine) and `θ = 2 atan2(|v|, w) v / |v|` with the
+/// small-angle limit `2 v / w`, so that angles of 1e-12 rad keep their
+/// size (a trace-based `acos` gives NaN or 0 there, and differences of
+/// the bushing's torque would be lost).
+pub fn log_so3(r: &M3) -> V3 {
+    let q = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(*r));
+    let (mut w, mut v) = (q.w, q.imag());
+    if w < 0.0 {
+        w = -w;
+        v = -v;
+    }
+    let n = v.norm();
+    if n < 1e-8 {
+        v * (2.0 / w)
+    } else {
+        v * (2.0 * n.atan2(w) / n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_so3_inverts_the_exponential() {
+        // Reference: exp(θ̂) built by the quaternion exponential, the
+        // defining property log(exp(θ)) = θ for |θ| < π.
+        for theta in [
+            V3::new(1e-13, -2e-13, 3e-13),
+            V3::new(1e-7, 0.0, -2e-7),
+            V3::new(0.3, -0.2, 0.1),
+            V3::new(0.0, 3.0, 0.0),
+        ] {
+            let r = exp_so3(&theta).to_rotation_matrix().into_inner();
+            let back = log_so3(&r);
+            let err = (back - theta).norm() / theta.norm();
+            assert!(err < 1e-9, "θ = {theta:?}: log gives {back:?} ({err:e})");
+        }
+        // A matrix a few ulps off orthogonal at the identity (trace > 3).
+        let mut r = M3::identity();
+        r[(0, 0)] += 4.0 * f64::EPSILON;
+        assert!(log_so3(&r).iter().all(|x| x.is_finite() && x.abs() < 1e-15));
+    }
+}

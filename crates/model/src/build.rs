@@ -494,13 +494,20 @@ impl Ctx<'_> {
         v3(crate::validate::marker_world(&self.model.parts, m))
     }
 
-    /// A marker at a model marker reference, oriented as the part.
-    fn marker_ref(&mut self, item: &str, m: MarkerRef) -> Result<MarkerId, BuildError> {
+    /// World orientation of a model marker reference (the part's, composed
+    /// with the marker's own rotation).
+    fn orientation(&self, m: MarkerRef) -> Quat {
         let part = &self.model.parts[m.part];
         let mut o = quat_of(&part.rotation);
         if let Some(k) = m.marker {
             o *= quat_of(&part.markers[k].rotation);
         }
+        o
+    }
+
+    /// A marker at a model marker reference, oriented as the part.
+    fn marker_ref(&mut self, item: &str, m: MarkerRef) -> Result<MarkerId, BuildError> {
+        let o = self.orientation(m);
         let p = self.point(m);
         Ok(self.marker_on(item, m, p, o)?.0)
     }
@@ -897,8 +904,14 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
                 stiffness,
                 damping,
             } => {
-                let mi = cx.marker_ref(&item, *i)?;
-                let mj = cx.marker_ref(&item, *j)?;
+                // The bushing acts at marker i. Part j's end sits at the same
+                // point with the same axes (at its interface node if the j
+                // marker is one), so the bushing is undeformed in the
+                // model's reference configuration; two part origins apart
+                // would preload it by their distance and relative rotation.
+                let o = cx.orientation(*i);
+                let (mi, p) = cx.marker_on(&item, *i, cx.point(*i), o)?;
+                let (mj, _) = cx.marker_on(&item, *j, p, o)?;
                 (
                     Arc::new(Bushing::new(&f.name, mi, mj, *stiffness, *damping)),
                     None,
