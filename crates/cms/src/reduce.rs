@@ -17,6 +17,7 @@
 use std::time::{Duration, Instant};
 
 use clonk_fem::eigen::{self, EigenOptions, Want};
+use clonk_fem::ordering::DofPoints;
 use clonk_fem::{Assembly, Constraints, Reduction, ShellModel};
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
@@ -296,6 +297,11 @@ pub fn reduce_with_basis(
         // the exactly degenerate pairs of an axisymmetric tube make likely);
         // a different basis size moves the shifts.
         let mut eo = EigenOptions::new(want);
+        // Nested dissection on the interior DOFs' nodes: less fill than
+        // AMD on the wrapped 2-D shell meshes.
+        eo.ordering = eigen::Ordering::NestedDissection(std::sync::Arc::new(
+            DofPoints::of_reduction(&red, &mesh.nodes).subset(&idofs),
+        ));
         let mut attempt = 0;
         loop {
             match eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &eo) {

@@ -25,12 +25,16 @@ use std::time::{Duration, Instant};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::matmul::matmul;
+use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams, LdltRef,
     SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
+
+pub use crate::ordering::Ordering;
+use crate::ordering::{self as ord, OrderingError};
 
 /// Errors of the eigen solver, each with the shift or bound at which it
 /// arose.
@@ -45,6 +49,8 @@ pub enum EigenError {
     },
     #[error("symbolic LDLᵀ analysis of K − σM failed: {0}")]
     Symbolic(String),
+    #[error("fill-reducing ordering of K − σM: {0}")]
+    Ordering(#[from] OrderingError),
     #[error("LDLᵀ of K − σM at σ = {shift:.6e} rad²/s² failed at pivot {pivot} even after shifting (σ sits on an eigenvalue or M is not semidefinite)")]
     Factorization { shift: f64, pivot: usize },
     #[error("K − σM at σ = {shift:.6e} rad²/s² has {count} negative pivots: K has eigenvalues below the initial shift (K not positive semidefinite, or the shift is not low enough)")]
@@ -107,6 +113,9 @@ pub struct EigenOptions {
     /// factorisation each) beat one long run that must converge the modes
     /// far from its shift.
     pub modes_per_run: usize,
+    /// Fill-reducing ordering of the factorisations: nested dissection when
+    /// the DOFs' node coordinates are known, else AMD (the default).
+    pub ordering: Ordering,
 }
 
 impl Default for EigenOptions {
@@ -119,6 +128,7 @@ impl Default for EigenOptions {
             initial_shift: None,
             max_runs: 60,
             modes_per_run: 24,
+            ordering: Ordering::Amd,
         }
     }
 }
@@ -151,6 +161,13 @@ pub struct EigenStats {
     pub sturm_count: usize,
     /// The bound at which the Sturm count was taken (rad²/s²).
     pub sturm_bound: f64,
+    /// Stored entries of one factor L (lower triangle with the diagonal).
+    pub factor_nnz: usize,
+    /// Multiply–adds of one numeric factorisation, Σⱼ ηⱼ(ηⱼ + 1)/2 over
+    /// the columns of L with ηⱼ entries below the diagonal.
+    pub factor_flops: f64,
+    /// Time of the ordering and the symbolic analysis (once per solve).
+    pub symbolic_time: Duration,
     /// Time in numeric factorisations (and their solve checks).
     pub factor_time: Duration,
     /// Time in solves with the factors (the operator).
@@ -207,7 +224,7 @@ pub fn solve(
             stats,
         });
     }
-    let mut shifted = ShiftedMatrix::new(k, m)?;
+    let mut shifted = ShiftedMatrix::new(k, m, &opts.ordering, &mut stats)?;
     let scale = diag_ratio_max(k, m);
 
     // "The first c" becomes "all below a bound" with a bound from Sturm
@@ -652,7 +669,10 @@ impl ShiftedMatrix {
     fn new(
         k: SparseColMatRef<'_, usize, f64>,
         m: SparseColMatRef<'_, usize, f64>,
+        ordering: &Ordering,
+        stats: &mut EigenStats,
     ) -> Result<Self, EigenError> {
+        let t_start = Instant::now();
         let n = k.ncols();
         let mut col_ptr = vec![0usize; n + 1];
         let mut row_idx = Vec::new();
@@ -694,13 +714,31 @@ impl ShiftedMatrix {
         let m_slot = slot_of(m);
         let nnz = row_idx.len();
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let perm = match ordering {
+            Ordering::Amd => None,
+            Ordering::NestedDissection(points) => {
+                let fwd = ord::nested_dissection(symbolic.as_ref(), points, Default::default())?;
+                let inv = ord::inverse(&fwd).ok_or_else(|| {
+                    EigenError::Symbolic("nested dissection gave no permutation".into())
+                })?;
+                Some((fwd, inv))
+            }
+        };
+        let sym_ord = match &perm {
+            None => SymmetricOrdering::Amd,
+            Some((fwd, inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n)),
+        };
         let chol = factorize_symbolic_cholesky(
             symbolic.as_ref(),
             Side::Lower,
-            SymmetricOrdering::Amd,
+            sym_ord,
             CholeskySymbolicParams::default(),
         )
         .map_err(|e| EigenError::Symbolic(format!("{e:?}")))?;
+        let fill = ord::factor_fill(&chol);
+        stats.factor_nnz = fill.nnz;
+        stats.factor_flops = fill.multiply_adds;
+        stats.symbolic_time += t_start.elapsed();
         Ok(Self {
             symbolic,
             values: vec![0.0; nnz],

@@ -135,3 +135,4 @@ pub mod classify;
 pub mod eigen;
 pub mod mesh;
 pub mod modal;
+pub mod ordering;

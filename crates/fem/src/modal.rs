@@ -227,7 +227,11 @@ pub fn analyse(
     timings.reduction = t0.elapsed().as_secs_f64();
 
     let t0 = Instant::now();
-    let modes = eigen::solve(kr.as_ref(), mr.as_ref(), &EigenOptions::new(want))?;
+    let mut eo = EigenOptions::new(want);
+    eo.ordering = eigen::Ordering::NestedDissection(std::sync::Arc::new(
+        crate::ordering::DofPoints::of_reduction(&red, &model.mesh.nodes),
+    ));
+    let modes = eigen::solve(kr.as_ref(), mr.as_ref(), &eo)?;
     timings.eigen = t0.elapsed().as_secs_f64();
 
     let t0 = Instant::now();
