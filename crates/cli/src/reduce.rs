@@ -162,9 +162,10 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
     );
     let es = &stats.eigen_stats;
     println!(
-        "  eigen work       {} factorisations ({} for the Sturm bracket of the count) {:.2} s, {} Lanczos runs, {} block steps, {} operator columns (solves {:.2} s)",
+        "  eigen work       {} factorisations (nnz(L) {}, {:.2e} multiply-adds each) {:.2} s, {} Lanczos runs, {} block steps, {} operator columns (solves {:.2} s)",
         es.factorizations,
-        es.bracket_factorizations,
+        es.factor_nnz,
+        es.factor_flops,
         es.factor_time.as_secs_f64(),
         es.runs,
         es.block_steps,

@@ -65,9 +65,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t.elapsed().as_secs_f64()
     );
     println!(
-        "  {} factorisations ({} bracket) {:.2} s, solves {:.2} s, {} runs, {} block steps, {} operator columns, max residual {:.1e}",
+        "  {} factorisations {:.2} s, solves {:.2} s, {} runs, {} block steps, {} operator columns, max residual {:.1e}",
         s.factorizations,
-        s.bracket_factorizations,
         s.factor_time.as_secs_f64(),
         s.solve_time.as_secs_f64(),
         s.runs,

@@ -4,8 +4,9 @@
 //! reorthogonalisation (classical Gram–Schmidt, two passes), on the operator
 //! `OP = (K − σM)⁻¹ M`, whose eigenvalues are `θ = 1 / (λ − σ)`
 //! (Ericsson & Ruhe 1980; Grimes, Lewis & Simon 1994). `K − σM` is factored
-//! once per shift by faer's sparse LDLᵀ (AMD ordering, symbolic analysis
-//! shared by all shifts). By Sylvester's law of inertia the number of
+//! once per shift by faer's sparse LDLᵀ (AMD, or geometric nested
+//! dissection when the DOFs' node coordinates are given, see
+//! [`crate::ordering`]; symbolic analysis shared by all shifts). By Sylvester's law of inertia the number of
 //! negative pivots of `K − σM = L D Lᵀ` is the number of eigenvalues below σ
 //! (the Sturm-sequence count); it fixes how many modes must be found below a
 //! bound and proves afterwards that none was missed.
@@ -15,6 +16,10 @@
 //! Ritz pairs are locked, later Lanczos runs are kept M-orthogonal to them,
 //! and the shift moves up to a verified frontier below which the Sturm count
 //! equals the number of locked modes.
+//! `Want::First(n)` runs upward from a shift just below zero, each new
+//! shift in the gap above the highest locked mode (placed by the Ritz
+//! estimates of the run before), and ends with one Sturm check in the gap
+//! after mode n: every eigenvalue below it locked, and at least n of them.
 //!
 //! Input convention: `K` and `M` are square, symmetric, stored with both
 //! triangles (as assembly produces them); only their lower triangles enter
@@ -103,7 +108,10 @@ pub struct EigenOptions {
     /// Largest Lanczos basis per shift (columns).
     pub max_basis: usize,
     /// First shift (rad²/s², negative); default −10⁻³ · bound, or for
-    /// `Want::First` −10⁻⁶ · max(Kᵢᵢ / Mᵢᵢ).
+    /// `Want::First` −10⁻¹⁰ · max(Kᵢᵢ / Mᵢᵢ) (below the rigid-body modes
+    /// with a margin of about 10⁶ over their rounding, ε · max(Kᵢᵢ / Mᵢᵢ),
+    /// and near the bottom of the spectrum, where the lowest modes converge
+    /// fastest).
     pub initial_shift: Option<f64>,
     /// Largest number of Lanczos runs (shifts) before giving up.
     pub max_runs: usize,
@@ -147,8 +155,6 @@ impl EigenOptions {
 pub struct EigenStats {
     /// Numeric LDLᵀ factorisations (Lanczos shifts, Sturm checks, retries).
     pub factorizations: usize,
-    /// Of these, the Sturm counts that bracketed the bound of `Want::First`.
-    pub bracket_factorizations: usize,
     /// Lanczos runs (one per shift used for iteration).
     pub runs: usize,
     /// Block Lanczos steps over all runs.
@@ -224,95 +230,10 @@ pub fn solve(
             stats,
         });
     }
-    let mut shifted = ShiftedMatrix::new(k, m, &opts.ordering, &mut stats)?;
+    let shifted = ShiftedMatrix::new(k, m, &opts.ordering, &mut stats)?;
     let scale = diag_ratio_max(k, m);
 
-    // "The first c" becomes "all below a bound" with a bound from Sturm
-    // counts: a Lanczos run from a shift far below the wanted modes (the
-    // only safe default without a bound, since max Kᵢᵢ/Mᵢᵢ of a shell is set
-    // by its transverse-shear and drilling terms, orders above the modes)
-    // converges slowly; the bracketed bound costs a handful of
-    // factorisations and lets the frontier logic work as for `Below`.
-    if let Want::First(c) = opts.want {
-        if c < n {
-            if let Some(bound) = first_bound(&mut shifted, k, m, c, scale, &mut stats)? {
-                stats.bracket_factorizations = stats.factorizations;
-                let mut o = opts.clone();
-                o.want = Want::Below(bound);
-                let mut modes = solve_below(k, m, &o, shifted, scale, stats, t0)?;
-                modes.eigenvalues.truncate(c);
-                modes.residuals.truncate(c);
-                if modes.vectors.ncols() > c {
-                    modes.vectors = modes.vectors.subcols(0, c).to_owned();
-                }
-                return Ok(modes);
-            }
-        }
-    }
     solve_below(k, m, opts, shifted, scale, stats, t0)
-}
-
-/// A bound λ̄ with at least `c` eigenvalues below it and, where the
-/// spectrum allows, few more: Sturm counts at shifts growing by 10² from
-/// 10⁻¹² max(Kᵢᵢ/Mᵢᵢ), then a safeguarded secant on log count vs log λ
-/// until at most max(6, c/8) extra modes are below. `None` if no shift up
-/// to 10⁴ × the scale holds `c`.
-fn first_bound(
-    shifted: &mut ShiftedMatrix,
-    k: SparseColMatRef<'_, usize, f64>,
-    m: SparseColMatRef<'_, usize, f64>,
-    c: usize,
-    scale: f64,
-    stats: &mut EigenStats,
-) -> Result<Option<f64>, EigenError> {
-    let scale = scale.max(f64::MIN_POSITIVE);
-    let mut lo = (0.0, 0);
-    let mut hi = None;
-    let mut s = 1e-12 * scale;
-    while s <= 1e4 * scale {
-        let f = shifted.factor(k, m, s, stats)?;
-        if f.negatives >= c {
-            hi = Some((f.shift, f.negatives));
-            break;
-        }
-        lo = (f.shift, f.negatives);
-        s *= 1e2;
-    }
-    let Some((mut hi, mut n_hi)) = hi else {
-        return Ok(None);
-    };
-    let (mut lo, mut n_lo) = lo;
-    if lo <= 0.0 {
-        lo = 1e-2 * hi;
-    }
-    // Close enough when the bound holds at most c/8 (≥ 6) extra modes:
-    // they cost a fraction of one Lanczos run. Between the bracket ends,
-    // the count is interpolated as a power of λ (a secant in log–log),
-    // else the geometric mid-point is tried.
-    let slack = (c / 8).max(6);
-    for _ in 0..12 {
-        if n_hi <= c + slack || hi / lo < 1.02 {
-            break;
-        }
-        let mut guess = (lo * hi).sqrt();
-        if n_lo > 0 && n_hi > n_lo {
-            let p = (n_hi as f64 / n_lo as f64).ln() / (hi / lo).ln();
-            let g = lo * ((c as f64 + 0.5 * slack as f64) / n_lo as f64).powf(1.0 / p);
-            if g.is_finite() {
-                guess = g.clamp(lo * (hi / lo).powf(0.1), hi / (hi / lo).powf(0.1));
-            }
-        }
-        let f = shifted.factor(k, m, guess, stats)?;
-        if f.negatives >= c {
-            hi = f.shift;
-            n_hi = f.negatives;
-        } else {
-            lo = f.shift;
-            n_lo = f.negatives;
-        }
-    }
-    // Just above the bracket, so that a mode at the bound itself is inside.
-    Ok(Some(hi * 1.000_001))
 }
 
 fn solve_below(
@@ -339,7 +260,7 @@ fn solve_below(
     };
     let sigma0 = opts.initial_shift.unwrap_or(match hi {
         Some(l) if l > 0.0 => -1e-3 * l,
-        _ => -1e-6 * scale.max(f64::MIN_POSITIVE),
+        _ => -1e-10 * scale.max(f64::MIN_POSITIVE),
     });
 
     // Sturm count at the bound: how many modes the answer must hold.
@@ -413,34 +334,44 @@ fn solve_below(
             }
             None => {
                 if locked.count >= target {
-                    let mut ls = locked.sorted_eigenvalues();
-                    ls.truncate(target + 1);
-                    let cand = if ls.len() > target {
-                        0.5 * (ls[target - 1] + ls[target])
+                    // Sturm check in the gap after mode `target`, or after
+                    // the cluster it belongs to (no shift separates the two
+                    // members of a degenerate pair): every eigenvalue below
+                    // it must be locked, and at least `target` of them.
+                    let ls = locked.sorted_eigenvalues();
+                    let floor = 1e-12 * scale;
+                    let mut t = target;
+                    while t < ls.len() && ls[t] - ls[t - 1] <= 2e-6 * ls[t].abs().max(floor) {
+                        t += 1;
+                    }
+                    let cand = if t < ls.len() {
+                        0.5 * (ls[t - 1] + ls[t])
                     } else {
-                        let t = ls[target - 1];
-                        t + 1e-6 * t.abs().max(1e-12 * scale)
+                        gap_above(ls[t - 1], &lanczos.estimates, floor)
                     };
                     let f2 = shifted.factor(k, m, cand, &mut stats)?;
                     stats.sturm_count = f2.negatives;
                     stats.sturm_bound = f2.shift;
-                    if f2.negatives == target && locked.count_below(f2.shift) == target {
+                    let below = locked.count_below(f2.shift);
+                    if f2.negatives == below && below >= target {
                         true
                     } else {
                         fac = f2;
                         false
                     }
                 } else {
+                    // The next shift, in the gap above the highest locked
+                    // mode; its Sturm count verifies the frontier when no
+                    // mode below it is missing, else the run from there
+                    // finds the missing ones (the extreme θ of the deflated
+                    // operator below the shift).
                     let top = locked.max_eigenvalue().unwrap_or(frontier);
-                    let cand = top + 1e-6 * top.abs().max(1e-12 * scale);
+                    let cand = gap_above(top, &lanczos.estimates, 1e-12 * scale);
                     let f2 = shifted.factor(k, m, cand, &mut stats)?;
                     if f2.negatives == locked.count_below(f2.shift) && new > 0 {
                         frontier = f2.shift;
-                        fac = f2;
-                    } else {
-                        let mid = 0.5 * (frontier + cand);
-                        fac = shifted.factor(k, m, mid, &mut stats)?;
                     }
+                    fac = f2;
                     false
                 }
             }
@@ -457,6 +388,26 @@ fn solve_below(
         found: locked.count.min(target),
         shifts: stats.runs,
     })
+}
+
+/// A shift above `top` and clear of it: the middle of the gap to the lowest
+/// estimate above `top` (1 + 10⁻⁴) (closer estimates are taken for the same
+/// mode or an unconverged partner of it), or 10⁻³ |top| above it without
+/// such an estimate. Far enough from the eigenvalue at `top` that the
+/// factor is accurate (a shift within 10⁻⁶ of an eigenvalue fails the
+/// solve check of `factor` and costs retries).
+fn gap_above(top: f64, estimates: &[f64], floor: f64) -> f64 {
+    let scale = top.abs().max(floor);
+    let next = estimates
+        .iter()
+        .copied()
+        .filter(|&e| e > top + 1e-4 * scale)
+        .fold(f64::INFINITY, f64::min);
+    if next.is_finite() {
+        0.5 * (top + next)
+    } else {
+        top + 1e-3 * scale
+    }
 }
 
 fn finish(
@@ -997,6 +948,9 @@ struct Lanczos {
     x: Vec<f64>,
     mx: Vec<f64>,
     rng: SplitMix,
+    /// Eigenvalue estimates σ + 1/θ of the Ritz pairs the last run did not
+    /// lock (upper bounds for the modes above σ that they approximate).
+    estimates: Vec<f64>,
 }
 
 impl Lanczos {
@@ -1014,6 +968,7 @@ impl Lanczos {
             x: vec![0.0; n],
             mx: vec![0.0; n],
             rng: SplitMix(0x00c1_0ec0_1d5e_ed00),
+            estimates: Vec::new(),
         }
     }
 
@@ -1317,9 +1272,13 @@ impl Lanczos {
                     let qk = self.q.as_ref().subcols(0, kk);
                     let mut y = Mat::<f64>::zeros(n, 1);
                     let mut added = 0;
+                    self.estimates.clear();
                     for i in (0..kk).rev() {
                         let l = fac.shift + 1.0 / theta[i];
                         if !converged(i) || !accept(l) {
+                            if theta[i] != 0.0 {
+                                self.estimates.push(l);
+                            }
                             continue;
                         }
                         matmul(

@@ -139,9 +139,9 @@ fn fixed_fixed_chain_first_n() {
     let (k, m) = chains(&[(n, K, true)]);
     let modes = solve(k.as_ref(), m.as_ref(), &EigenOptions::new(Want::First(25))).unwrap();
     assert_eq!(modes.eigenvalues.len(), 25);
-    // The first 25 are taken from all modes below a Sturm-checked bound:
-    // the count there equals the analytic count of ω_j² below it, and it
-    // holds the 25 (the bracket stops within max(6, 25/8) extra modes).
+    // The first 25 are Sturm-checked at a bound in the gap after the 25th
+    // locked mode (or above a later locked one when the check there fails):
+    // the count equals the analytic count of ω_j² below it and holds the 25.
     let bound = modes.stats.sturm_bound;
     let analytic = (1..=n)
         .take_while(|&j| fixed_omega(n, K, j).powi(2) < bound)
