@@ -105,7 +105,13 @@ fn run_clonk(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         Some(n) => Want::First(n),
         None => Want::below_hz(a.fmax),
     };
-    let modes = solve(kr.as_ref(), mr.as_ref(), &EigenOptions::new(want))?;
+    // The same ordering `clonk modes` uses: nested dissection on the node
+    // coordinates of the reduced DOFs.
+    let mut eo = EigenOptions::new(want);
+    eo.ordering = clonk_fem::eigen::Ordering::NestedDissection(std::sync::Arc::new(
+        clonk_fem::ordering::DofPoints::of_reduction(&red, &model.mesh.nodes),
+    ));
+    let modes = solve(kr.as_ref(), mr.as_ref(), &eo)?;
     let secs = t0.elapsed().as_secs_f64();
     let freqs = modes.frequencies_hz();
     for (i, f) in freqs.iter().enumerate() {

@@ -10,8 +10,10 @@
 # CalculiX is asked for the same number of modes up to --fmax. With
 # --count N both compute the lowest N modes; for quick runs prefer a lower
 # --fmax (clonk's Want::First is several times slower than Want::Below).
-# Measured (standard front tube, --fmax 3000, 19 modes, shared 2-core
-# machine): max |diff| 0.42 %, ratio 1.6 wall / 3.8 CPU. Times are wall
+# Measured (standard front tube, --fmax 3000, 19 modes, 2-core machine,
+# nothing else running, 2026-12-16): max |diff| 0.42 %, ratio 3.9 wall /
+# 4.0 CPU with nested dissection (1.6 wall / 3.8 CPU earlier, with AMD on
+# a shared machine). Times are wall
 # clock: clonk from mesh read to frequencies (the example binary, release),
 # CalculiX for the whole `ccx` run (deck read, expansion, solve). CPU
 # seconds (user + system) are printed too: on a shared machine they are the
