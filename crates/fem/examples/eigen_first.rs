@@ -19,6 +19,10 @@ use clonk_fem::ordering::DofPoints;
 use clonk_fem::{mesh, Assembly, Reduction, ShellModel, ShellSection};
 use tube_modes::{clamp_by_rbe2, mesh_path, STEEL, THICKNESS};
 
+#[path = "common/cpu.rs"]
+mod cpu;
+use cpu::cpu_seconds;
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let name = args.get(1).map(String::as_str).unwrap_or("front_tube");
@@ -83,18 +87,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         1e3 * s.solve_time.as_secs_f64() / s.operator_columns.max(1) as f64
     );
     Ok(())
-}
-
-/// User + system CPU time of this process (s), from /proc/self/stat
-/// (clock ticks of 1/100 s); 0 where that file is missing.
-fn cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
-        return 0.0;
-    };
-    // Fields after the command name in parentheses: utime is the 14th and
-    // stime the 15th field of the whole line.
-    let rest = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
-    (tick(11) + tick(12)) / 100.0
 }

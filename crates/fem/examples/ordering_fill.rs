@@ -23,6 +23,10 @@ use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 use tube_modes::{clamp_by_rbe2, mesh_path, STEEL, THICKNESS};
 
+#[path = "common/cpu.rs"]
+mod cpu;
+use cpu::cpu_seconds;
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let name = args.get(1).map(String::as_str).unwrap_or("front_tube");
@@ -145,15 +149,4 @@ fn lower_triangle(a: SparseColMatRef<'_, usize, f64>) -> SparseColMat<usize, f64
         SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows),
         vals,
     )
-}
-
-/// User + system CPU time of this process (s), from /proc/self/stat.
-fn cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
-        return 0.0;
-    };
-    let rest = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
-    (tick(11) + tick(12)) / 100.0
 }

@@ -17,27 +17,67 @@ fn dense(rows: usize, cols: usize, data: &[f64]) -> Mat<f64> {
 }
 
 /// `x = A⁺ b` by SVD, singular values below `rel_cut · σ_max` treated as 0.
-fn pinv_solve(a: &Mat<f64>, b: &[f64], rel_cut: f64) -> Result<Vec<f64>> {
+pub fn pinv_solve(a: &Mat<f64>, b: &[f64], rel_cut: f64) -> Result<Vec<f64>> {
     let svd = a
         .thin_svd()
         .map_err(|_| MbdError::Decomposition { what: "SVD" })?;
-    let (u, s, v) = (svd.U(), svd.S().column_vector(), svd.V());
+    Ok(pinv_apply(svd.U(), svd.S().column_vector(), svd.V(), b, rel_cut).0)
+}
+
+/// `V Σ⁺ Uᵀ b` of an SVD, singular values below `rel_cut · σ_max` treated
+/// as 0 (sorted descending, as faer returns them); also the rank.
+fn pinv_apply(
+    u: faer::MatRef<'_, f64>,
+    s: faer::ColRef<'_, f64>,
+    v: faer::MatRef<'_, f64>,
+    b: &[f64],
+    rel_cut: f64,
+) -> (Vec<f64>, usize) {
     let smax = (0..s.nrows()).map(|k| s[k]).fold(0.0f64, f64::max);
-    let mut x = vec![0.0; a.ncols()];
+    let mut x = vec![0.0; v.nrows()];
+    let mut rank = 0;
     for k in 0..s.nrows() {
         if s[k] <= rel_cut * smax || s[k] == 0.0 {
             continue;
         }
-        let mut c = 0.0;
-        for i in 0..a.nrows() {
-            c += u[(i, k)] * b[i];
-        }
-        c /= s[k];
+        rank += 1;
+        let c = (0..u.nrows()).map(|i| u[(i, k)] * b[i]).sum::<f64>() / s[k];
         for (j, xj) in x.iter_mut().enumerate() {
             *xj += v[(j, k)] * c;
         }
     }
-    Ok(x)
+    (x, rank)
+}
+
+/// The mass matrix at `(t, q)` from the residual, which is affine in v̇:
+/// column j is `r(v̇ = e_j) − r(v̇ = 0)` at v = 0, λ = 0 (exact; n_v + 1
+/// residual evaluations, for initial conditions and checks).
+pub fn mass_matrix<D: Dae>(dae: &D, t: f64, q: &[f64]) -> Mat<f64> {
+    let s = dae.sizes();
+    let (zv, zc) = (vec![0.0; s.n_v], vec![0.0; s.n_c]);
+    let eval = |vd: &[f64], out: &mut [f64]| {
+        let x = DaePoint {
+            t,
+            q,
+            v: &zv,
+            vdot: vd,
+            lambda: &zc,
+        };
+        dae.residual_into(&x, out);
+    };
+    let (mut r0, mut r) = (vec![0.0; s.n_v], vec![0.0; s.n_v]);
+    eval(&zv, &mut r0);
+    let mut e = zv.clone();
+    let mut m = Mat::<f64>::zeros(s.n_v, s.n_v);
+    for j in 0..s.n_v {
+        e[j] = 1.0;
+        eval(&e, &mut r);
+        e[j] = 0.0;
+        for i in 0..s.n_v {
+            m[(i, j)] = r[i] - r0[i];
+        }
+    }
+    m
 }
 
 /// Newton on Φ(q, t) = 0 with least-norm corrections
@@ -128,43 +168,37 @@ pub fn steady_velocities<D: Dae>(
             got: a.len(),
         });
     }
-    // K by central differences of the residual in q, M by differences in v̇.
+    // K by central differences of the residual in q.
     let zv = vec![0.0; nv];
     let zc = vec![0.0; nc];
-    let eval = |qq: &[f64], vd: &[f64], out: &mut [f64]| {
+    let eval = |qq: &[f64], out: &mut [f64]| {
         let x = DaePoint {
             t,
             q: qq,
             v: &zv,
-            vdot: vd,
+            vdot: &zv,
             lambda: &zc,
         };
         dae.residual_into(&x, out);
     };
-    let (mut rp, mut rm, mut r0) = (vec![0.0; nv], vec![0.0; nv], vec![0.0; nv]);
+    let (mut rp, mut rm) = (vec![0.0; nv], vec![0.0; nv]);
     let mut qp = q.to_vec();
     let mut dv = vec![0.0; nv];
     let mut k = Mat::<f64>::zeros(nv, nv);
-    let mut m = Mat::<f64>::zeros(nv, nv);
     let dq = 1e-6;
-    eval(q, &zv, &mut r0);
     for j in 0..nv {
         dv[j] = dq;
         dae.retract_into(q, &dv, &mut qp);
-        eval(&qp, &zv, &mut rp);
+        eval(&qp, &mut rp);
         dv[j] = -dq;
         dae.retract_into(q, &dv, &mut qp);
-        eval(&qp, &zv, &mut rm);
+        eval(&qp, &mut rm);
+        dv[j] = 0.0;
         for i in 0..nv {
             k[(i, j)] = (rp[i] - rm[i]) / (2.0 * dq);
         }
-        dv[j] = 1.0;
-        eval(q, &dv, &mut rp);
-        dv[j] = 0.0;
-        for i in 0..nv {
-            m[(i, j)] = rp[i] - r0[i];
-        }
     }
+    let m = mass_matrix(dae, t, q);
     let ksym = Mat::from_fn(nv, nv, |i, j| 0.5 * (k[(i, j)] + k[(j, i)]));
     let msym = Mat::from_fn(nv, nv, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]));
     // Hard rows C v = d: the velocity constraints, then the caller's rows.
@@ -185,20 +219,8 @@ pub fn steady_velocities<D: Dae>(
     let svd = c
         .svd()
         .map_err(|_| MbdError::Decomposition { what: "SVD" })?;
-    let (u, sv, vv) = (svd.U(), svd.S().column_vector(), svd.V());
-    let smax = (0..sv.nrows()).map(|i| sv[i]).fold(0.0f64, f64::max);
-    let rank = (0..sv.nrows()).filter(|&i| sv[i] > 1e-10 * smax).count();
-    let mut vp = vec![0.0; nv];
-    for kk in 0..rank {
-        let mut cc = 0.0;
-        for i in 0..rows {
-            cc += u[(i, kk)] * d[i];
-        }
-        cc /= sv[kk];
-        for (j, x) in vp.iter_mut().enumerate() {
-            *x += vv[(j, kk)] * cc;
-        }
-    }
+    let vv = svd.V();
+    let (vp, rank) = pinv_apply(svd.U(), svd.S().column_vector(), vv, &d, 1e-10);
     // On the null space N of the rows: first the least elastic energy
     // rate (z minimising (v_p + N z)ᵀ K (v_p + N z)), then, on the null
     // space Z of NᵀKN left free by it, the least kinetic energy. Two
@@ -208,6 +230,12 @@ pub fn steady_velocities<D: Dae>(
     let mut v = vp.clone();
     if nz > 0 {
         let n = Mat::from_fn(nv, nz, |i, j| vv[(i, rank + j)]);
+        // v_p + N z
+        let lift = |z: &[f64]| -> Vec<f64> {
+            (0..nv)
+                .map(|i| vp[i] + (0..nz).map(|j| n[(i, j)] * z[j]).sum::<f64>())
+                .collect()
+        };
         let vpm = Mat::from_fn(nv, 1, |i, _| vp[i]);
         let gk = n.transpose() * (&ksym * &n);
         let gk = Mat::from_fn(nz, nz, |i, j| 0.5 * (gk[(i, j)] + gk[(j, i)]));
@@ -233,9 +261,8 @@ pub fn steady_velocities<D: Dae>(
             // y minimising (v₁ + N W_f y)ᵀ M (v₁ + N W_f y), v₁ = v_p + N z.
             let nf = Mat::from_fn(nz, free.len(), |r, c| w[(r, free[c])]);
             let b2 = &n * &nf;
-            let v1 = Mat::from_fn(nv, 1, |i, _| {
-                vp[i] + (0..nz).map(|j| n[(i, j)] * z[j]).sum::<f64>()
-            });
+            let v1 = lift(&z);
+            let v1 = Mat::from_fn(nv, 1, |i, _| v1[i]);
             let gm = b2.transpose() * (&msym * &b2);
             let fm = b2.transpose() * (&msym * &v1);
             let rhs: Vec<f64> = (0..free.len()).map(|i| -fm[(i, 0)]).collect();
@@ -244,9 +271,7 @@ pub fn steady_velocities<D: Dae>(
                 *zr += (0..free.len()).map(|c| nf[(r, c)] * y[c]).sum::<f64>();
             }
         }
-        for (i, x) in v.iter_mut().enumerate() {
-            *x += (0..nz).map(|j| n[(i, j)] * z[j]).sum::<f64>();
-        }
+        v = lift(&z);
     }
     let res = (0..na)
         .map(|i| (0..nv).map(|j| a[i * nv + j] * v[j]).sum::<f64>() - b[i])

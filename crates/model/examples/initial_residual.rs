@@ -22,32 +22,17 @@ fn main() {
     let sys = &b.system;
     let s = sys.sizes();
     let (nv, nc) = (s.n_v, s.n_c);
-    let zv = vec![0.0; nv];
     let zc = vec![0.0; nc];
     let mut r0 = vec![0.0; nv];
-    let eval = |vd: &[f64], out: &mut [f64]| {
-        let x = DaePoint {
-            t: 0.0,
-            q: &init.q,
-            v: &init.v,
-            vdot: vd,
-            lambda: &zc,
-        };
-        sys.residual_into(&x, out);
+    let x0 = DaePoint {
+        t: 0.0,
+        q: &init.q,
+        v: &init.v,
+        vdot: &vec![0.0; nv],
+        lambda: &zc,
     };
-    eval(&zv, &mut r0);
-    // M by unit probes in v̇ (the residual is affine in v̇).
-    let mut mm = faer::Mat::<f64>::zeros(nv, nv);
-    let mut e = zv.clone();
-    let mut r = vec![0.0; nv];
-    for j in 0..nv {
-        e[j] = 1.0;
-        eval(&e, &mut r);
-        e[j] = 0.0;
-        for i in 0..nv {
-            mm[(i, j)] = r[i] - r0[i];
-        }
-    }
+    sys.residual_into(&x0, &mut r0);
+    let mm = clonk_mbd::assembly::mass_matrix(sys, 0.0, &init.q);
     let bd = clonk_mbd::fdcheck::stamped_constraint_jacobian(sys, 0.0, &init.q).unwrap();
     let n = nv + nc;
     let kkt = faer::Mat::from_fn(n, n, |i, j| match (i < nv, j < nv) {
@@ -56,20 +41,8 @@ fn main() {
         (false, true) => bd[(i - nv) * nv + j],
         _ => 0.0,
     });
-    let rhs = faer::Mat::from_fn(n, 1, |i, _| if i < nv { -r0[i] } else { 0.0 });
-    let svd = kkt.thin_svd().unwrap();
-    let (u, sv, vv) = (svd.U(), svd.S().column_vector(), svd.V());
-    let smax = (0..sv.nrows()).map(|k| sv[k]).fold(0.0f64, f64::max);
-    let mut x = vec![0.0; n];
-    for k in 0..sv.nrows() {
-        if sv[k] <= 1e-12 * smax {
-            continue;
-        }
-        let c: f64 = (0..n).map(|i| u[(i, k)] * rhs[(i, 0)]).sum::<f64>() / sv[k];
-        for (i, xi) in x.iter_mut().enumerate() {
-            *xi += vv[(i, k)] * c;
-        }
-    }
+    let rhs: Vec<f64> = (0..n).map(|i| if i < nv { -r0[i] } else { 0.0 }).collect();
+    let x = clonk_mbd::assembly::pinv_solve(&kkt, &rhs, 1e-12).unwrap();
     let mut idx: Vec<usize> = (0..nv).collect();
     idx.sort_by(|&a, &b| x[b].abs().total_cmp(&x[a].abs()));
     println!("largest accelerations at t = 0 (v̇, SI):");

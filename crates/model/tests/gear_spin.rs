@@ -17,18 +17,37 @@
 //! Both mesh rates ẋ vanish (10⁻⁸ of the pitch-line speed; the sweeps stop
 //! at 10⁻⁹).
 
+use clonk_model::build::InitialValues;
+use clonk_model::{Built, Model};
 use std::path::PathBuf;
 
 fn repo() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
+/// The model `text`, written to a scratch file `NAME.toml`, built for its
+/// load case `run`, with its initial state.
+fn assembled(name: &str, text: &str) -> (Model, Built, InitialValues) {
+    let dir = std::env::temp_dir().join(format!("clonk_{name}_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    let m = clonk_model::load(&p).unwrap_or_else(|e| panic!("{e}"));
+    let b = clonk_model::build(&m, "run").unwrap_or_else(|e| panic!("{e}"));
+    let init = b.initial_state().unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    (m, b, init)
+}
+
+/// Rate of the joint `name` in the initial state (rad/s).
+fn rate(m: &Model, b: &Built, init: &InitialValues, name: &str) -> f64 {
+    let j = m.joints.iter().position(|j| j.name == name).unwrap();
+    b.joint_rate(j, &init.q, &init.v)
+}
+
 #[test]
 fn initial_speed_crosses_gear_meshes_in_the_tooth_ratio() {
-    let dir = std::env::temp_dir().join(format!("clonk_gear_spin_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     let gear = repo().join("models/gear_fourth.toml");
-    let p = dir.join("spin.toml");
     let text = r#"
 [model]
 name = "spin"
@@ -99,15 +118,9 @@ joint = "pinion_bearing"
 value = "1500 rpm"
 "#
     .replace("GEAR", &gear.display().to_string());
-    std::fs::write(&p, text).unwrap();
-    let m = clonk_model::load(&p).unwrap_or_else(|e| panic!("{e}"));
-    let b = clonk_model::build(&m, "run").unwrap_or_else(|e| panic!("{e}"));
-    let init = b.initial_state().unwrap();
+    let (m, b, init) = assembled("gear_spin", &text);
     let w = 1500.0 * std::f64::consts::PI / 30.0;
-    let rate = |name: &str| {
-        let j = m.joints.iter().position(|j| j.name == name).unwrap();
-        b.joint_rate(j, &init.q, &init.v)
-    };
+    let rate = |name: &str| rate(&m, &b, &init, name);
     let (wp, ww, wo) = (
         rate("pinion_bearing"),
         rate("wheel_bearing"),
@@ -145,9 +158,6 @@ value = "1500 rpm"
 /// that of models/three_piece_driveline.toml `flange_bolts`.
 #[test]
 fn initial_speed_crosses_stiff_bushings() {
-    let dir = std::env::temp_dir().join(format!("clonk_bush_spin_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join("bush.toml");
     let text = r#"
 [model]
 name = "bush"
@@ -205,20 +215,15 @@ initial = "assembled"
 joint = "front_bearing"
 value = "1500 rpm"
 "#;
-    std::fs::write(&p, text).unwrap();
-    let m = clonk_model::load(&p).unwrap_or_else(|e| panic!("{e}"));
-    let b = clonk_model::build(&m, "run").unwrap_or_else(|e| panic!("{e}"));
-    let init = b.initial_state().unwrap();
+    let (m, b, init) = assembled("bush_spin", text);
     let w = 1500.0 * std::f64::consts::PI / 30.0;
-    let rate = |name: &str| {
-        let j = m.joints.iter().position(|j| j.name == name).unwrap();
-        b.joint_rate(j, &init.q, &init.v)
-    };
+    let rate = |name: &str| rate(&m, &b, &init, name);
     let (wf, wr) = (rate("front_bearing"), rate("rear_bearing"));
     assert!((wf - w).abs() < 1e-9 * w, "front {wf} vs {w}");
     assert!((wr - w).abs() < 1e-9 * w, "rear {wr} vs {w}");
-    // Every body's velocity is a pure spin about x: no translation, no
-    // wobble (the bushings' translational rows are undeformed in rate).
+    // Every body's velocity is a pure spin about x: no translation (the
+    // bushings' translational rows are undeformed in rate; the model has
+    // rigid bodies only, 6 velocity coordinates each, linear first).
     let nv = init.v.len();
     for k in 0..nv / 6 {
         for c in 0..3 {
@@ -229,5 +234,4 @@ value = "1500 rpm"
             );
         }
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
