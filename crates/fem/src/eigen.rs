@@ -68,6 +68,12 @@ pub enum EigenError {
         found: usize,
         shifts: usize,
     },
+    #[error("no shift up to {bound:.6e} rad²/s² has {want} eigenvalues below it (Sturm count {count}): the system has fewer modes than asked")]
+    Bracket {
+        want: usize,
+        count: usize,
+        bound: f64,
+    },
     #[error("Lanczos at σ = {shift:.6e} rad²/s²: dense eigen solve of the {size}×{size} projected matrix failed")]
     Projected { shift: f64, size: usize },
     #[error(
@@ -477,7 +483,10 @@ fn max_abs(a: SparseColMatRef<'_, usize, f64>) -> f64 {
 }
 
 /// max over i of Kᵢᵢ / Mᵢᵢ (for Mᵢᵢ > 0): an upper estimate of the spectrum.
-fn diag_ratio_max(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>) -> f64 {
+pub(crate) fn diag_ratio_max(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+) -> f64 {
     let dk = diagonal(k);
     let dm = diagonal(m);
     dk.iter()
@@ -607,6 +616,46 @@ struct ShiftedMatrix {
 /// the split, so the factor is the same for any thread count).
 fn par() -> Par {
     Par::rayon(0)
+}
+
+/// Sylvester's law of inertia as a tool: the number of eigenvalues of
+/// `K φ = λ M φ` below a shift, from the negative pivots of `K − σM = LDLᵀ`.
+/// The symbolic analysis is done once; each count is one numeric
+/// factorisation. Used to bracket "the first n" over several independent
+/// blocks (the harmonics of a cyclic structure, [`crate::cyclic`]).
+pub struct SturmCounter<'a> {
+    k: SparseColMatRef<'a, usize, f64>,
+    m: SparseColMatRef<'a, usize, f64>,
+    shifted: ShiftedMatrix,
+    /// Factorisations and their time.
+    pub stats: EigenStats,
+}
+
+impl<'a> SturmCounter<'a> {
+    pub fn new(
+        k: SparseColMatRef<'a, usize, f64>,
+        m: SparseColMatRef<'a, usize, f64>,
+        ordering: &Ordering,
+    ) -> Result<Self, EigenError> {
+        let mut stats = EigenStats::default();
+        let shifted = ShiftedMatrix::new(k, m, ordering, &mut stats)?;
+        Ok(Self {
+            k,
+            m,
+            shifted,
+            stats,
+        })
+    }
+
+    /// Eigenvalues below `sigma`. A shift that lands on an eigenvalue is
+    /// moved up by at most 10⁻⁴ relative (as for the Lanczos shifts); the
+    /// shift actually used is returned with the count.
+    pub fn count_below(&mut self, sigma: f64) -> Result<(usize, f64), EigenError> {
+        let f = self
+            .shifted
+            .factor(self.k, self.m, sigma, &mut self.stats)?;
+        Ok((f.negatives, f.shift))
+    }
 }
 
 /// A numeric LDLᵀ factor of `K − σM` and its inertia.

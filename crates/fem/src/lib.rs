@@ -132,6 +132,7 @@ pub struct Mesh {
 }
 
 pub mod classify;
+pub mod cyclic;
 pub mod eigen;
 pub mod mesh;
 pub mod modal;

@@ -1,0 +1,812 @@
+//! Rotational (cyclic) symmetry: a structure that maps onto itself when it
+//! is turned by 2π/N about an axis — a tube meshed with N elements around,
+//! clamped or tied identically at every node of a ring — is solved
+//! harmonic by harmonic instead of as one large sparse problem.
+//!
+//! ```text
+//! K, M (reduced DOFs, global axes) ──detect──▶ orbits: node (o, k) = R_k · node (o, 0)
+//!   local axes u_loc(o, k) = R_kᵀ u(o, k):  K_loc is block-circulant,
+//!   K_loc[(o,k), (o',k')] = C_oo'(k' − k)     (one block row read from K)
+//!   harmonic h:  K_h = Σ_d C(d) e^{i 2π h d / N} = A_h + i B_h   (Hermitian)
+//!   real form   D_h = [[A_h, −B_h], [B_h, A_h]]  (2·ns, h and N − h together)
+//!   K u = λ M u  ⇔  for each h = 0 … N/2:  D_h φ = λ E_h φ
+//!   u_loc(s, k) = x(s) cos(2π h k / N) − y(s) sin(2π h k / N),  φ = [x; y]
+//! ```
+//!
+//! The decomposition is exact (it is a change of basis that block-
+//! diagonalises a block-circulant matrix), so the spectrum is that of the
+//! full problem to the solver's tolerance; each harmonic block has
+//! 1/N of the DOFs and a band of a few rings, so a factorisation costs
+//! microseconds to milliseconds instead of seconds. The harmonic index h of
+//! each mode is its circumferential wavenumber n (h ≤ N/2), which the
+//! classification of [`crate::classify`] finds again from the shapes.
+//!
+//! Detection does not trust the node coordinates alone: after the orbits
+//! are found from the geometry, the circulant product is compared with
+//! `K x` and `M x` for a pseudo-random `x`, so a mesh whose elements,
+//! thickness or constraints break the symmetry falls back to the general
+//! solver with the measured mismatch as the reason.
+
+use std::collections::HashMap;
+use std::f64::consts::PI;
+use std::time::{Duration, Instant};
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::Llt;
+use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
+use faer::{Mat, MatRef, Side};
+use rayon::prelude::*;
+
+use crate::classify::Cylinder;
+use crate::eigen::{self, csc_matvec_into, EigenError, EigenOptions, EigenStats, Modes, Want};
+use crate::Dof;
+
+/// Why a system is not treated as cyclic (the general solver is used).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NotCyclic {
+    #[error(
+        "node {node} has {count} of its 6 DOFs free; the harmonic split needs all six or none"
+    )]
+    PartialNode { node: usize, count: usize },
+    #[error("the nodes do not define an axis (fewer than three)")]
+    NoAxis,
+    #[error("a node lies on the axis (a fixed point of the rotation)")]
+    NodeOnAxis,
+    #[error("ring at z = {z:.6e} m, r = {r:.6e} m: {count} nodes not evenly spaced around (worst {worst:.2e} rad)")]
+    Uneven {
+        z: f64,
+        r: f64,
+        count: usize,
+        worst: f64,
+    },
+    #[error("the rings share no rotation order of 3 or more (greatest common divisor {0})")]
+    Order(usize),
+    #[error("{matrix} is not rotationally periodic: ‖A x − A_cyclic x‖ / ‖A x‖ = {mismatch:.2e}")]
+    Matrix { matrix: &'static str, mismatch: f64 },
+}
+
+/// One term of the circulant: `C_{row, col}(d)`, slots in local axes.
+#[derive(Clone, Copy, Debug)]
+struct Term {
+    row: u32,
+    col: u32,
+    d: u32,
+    v: f64,
+}
+
+/// A rotationally periodic system in its harmonic form.
+#[derive(Debug)]
+pub struct Cyclic {
+    sectors: usize,
+    slots: usize,
+    /// System DOF of (slot, sector): `dof_of[slot · N + k]`.
+    dof_of: Vec<usize>,
+    /// Rotation of sector k (3 × 3, row-major).
+    rot: Vec<[[f64; 3]; 3]>,
+    k_terms: Vec<Term>,
+    m_terms: Vec<Term>,
+    /// The symmetry axis.
+    pub axis: Cylinder,
+    /// max relative mismatch of the circulant product against K and M.
+    pub mismatch: f64,
+}
+
+/// A harmonic's real matrices: `ns × ns` for h = 0 and h = N/2, else
+/// the `2ns × 2ns` real form of the Hermitian block.
+struct HarmonicPair {
+    h: usize,
+    k: SparseColMat<usize, f64>,
+    m: SparseColMat<usize, f64>,
+}
+
+/// Modes of a cyclic system, in the DOF order of the system.
+#[derive(Debug)]
+pub struct CyclicModes {
+    pub modes: Modes,
+    /// Harmonic index (circumferential wavenumber) of each mode.
+    pub harmonic: Vec<usize>,
+    /// Number of sectors N.
+    pub sectors: usize,
+    /// Time spent forming the harmonic blocks.
+    pub blocks_time: Duration,
+    /// Time of the Sturm bracket of `Want::First` over all harmonics.
+    pub bracket_time: Duration,
+}
+
+fn rotation(axis: [f64; 3], phi: f64) -> [[f64; 3]; 3] {
+    let (s, c) = phi.sin_cos();
+    let [x, y, z] = axis;
+    let t = 1.0 - c;
+    [
+        [c + t * x * x, t * x * y - s * z, t * x * z + s * y],
+        [t * x * y + s * z, c + t * y * y, t * y * z - s * x],
+        [t * x * z - s * y, t * y * z + s * x, c + t * z * z],
+    ]
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn unit(a: [f64; 3]) -> [f64; 3] {
+    let n = dot(a, a).sqrt();
+    a.map(|v| v / n)
+}
+
+/// Deterministic pseudo-random numbers in (−1, 1) for the symmetry check.
+fn pseudo_random(n: usize, seed: u64) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = s;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        })
+        .collect()
+}
+
+impl Cyclic {
+    /// Find the rotational symmetry of the system `K, M` whose DOFs are
+    /// `dofs` (node and component, global axes) on `nodes`.
+    pub fn detect(
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        dofs: &[Dof],
+        nodes: &[[f64; 3]],
+    ) -> Result<Self, NotCyclic> {
+        // Nodes and their six DOFs.
+        let mut node_dofs: HashMap<usize, [usize; 6]> = HashMap::new();
+        for (i, d) in dofs.iter().enumerate() {
+            node_dofs.entry(d.node).or_insert([usize::MAX; 6])[d.component as usize] = i;
+        }
+        let mut node_list: Vec<usize> = node_dofs.keys().copied().collect();
+        node_list.sort_unstable();
+        for &n in &node_list {
+            let c = node_dofs[&n].iter().filter(|&&i| i != usize::MAX).count();
+            if c != 6 {
+                return Err(NotCyclic::PartialNode { node: n, count: c });
+            }
+        }
+        let points: Vec<[f64; 3]> = node_list.iter().map(|&n| nodes[n]).collect();
+        let axis = crate::modal::principal_axis(&points).ok_or(NotCyclic::NoAxis)?;
+        let a = unit(axis.axis);
+        let trial = if a[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let e1 = unit(cross(a, trial));
+        let e2 = cross(a, e1);
+        // Cylindrical coordinates (z, r, θ).
+        let mut cyl: Vec<(f64, f64, f64, usize)> = Vec::with_capacity(points.len());
+        let mut size: f64 = 0.0;
+        for (p, &n) in points.iter().zip(&node_list) {
+            let rel = [
+                p[0] - axis.origin[0],
+                p[1] - axis.origin[1],
+                p[2] - axis.origin[2],
+            ];
+            let z = dot(rel, a);
+            let (x, y) = (dot(rel, e1), dot(rel, e2));
+            let r = x.hypot(y);
+            size = size.max(z.abs()).max(r);
+            cyl.push((z, r, y.atan2(x).rem_euclid(2.0 * PI), n));
+        }
+        let tol = 1e-7 * size.max(f64::MIN_POSITIVE);
+        if cyl.iter().any(|c| c.1 <= tol * 10.0) {
+            return Err(NotCyclic::NodeOnAxis);
+        }
+        // Rings: equal z, then equal r.
+        cyl.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.total_cmp(&q.1)));
+        let mut by_z: Vec<Vec<(f64, f64, f64, usize)>> = Vec::new();
+        for c in cyl {
+            match by_z.last_mut() {
+                Some(g) if (c.0 - g[0].0).abs() <= tol => g.push(c),
+                _ => by_z.push(vec![c]),
+            }
+        }
+        let mut rings: Vec<Vec<(f64, f64, f64, usize)>> = Vec::new();
+        for mut g in by_z {
+            g.sort_by(|p, q| p.1.total_cmp(&q.1));
+            let mut cur: Vec<(f64, f64, f64, usize)> = Vec::new();
+            for c in g {
+                if let Some(last) = cur.last() {
+                    if (c.1 - last.1).abs() > tol {
+                        rings.push(std::mem::take(&mut cur));
+                    }
+                }
+                cur.push(c);
+            }
+            rings.push(cur);
+        }
+        let mut order = 0;
+        for ring in &mut rings {
+            ring.sort_by(|p, q| p.2.total_cmp(&q.2));
+            let c = ring.len();
+            let step = 2.0 * PI / c as f64;
+            let th0 = ring[0].2;
+            let worst = ring
+                .iter()
+                .enumerate()
+                .map(|(j, p)| {
+                    let d = (p.2 - th0 - step * j as f64).rem_euclid(2.0 * PI);
+                    d.min(2.0 * PI - d)
+                })
+                .fold(0.0, f64::max);
+            if worst > 1e-6 {
+                return Err(NotCyclic::Uneven {
+                    z: ring[0].0,
+                    r: ring[0].1,
+                    count: c,
+                    worst,
+                });
+            }
+            order = gcd(order, c);
+        }
+        if order < 3 {
+            return Err(NotCyclic::Order(order));
+        }
+        let nsec = order;
+        // Orbits: in a ring of c = p·N nodes, orbit t holds nodes t + p·k.
+        let mut dof_of = Vec::new();
+        let mut slots = 0;
+        for ring in &rings {
+            let p = ring.len() / nsec;
+            for t in 0..p {
+                for c in 0..6 {
+                    for kk in 0..nsec {
+                        dof_of.push(node_dofs[&ring[t + p * kk].3][c]);
+                    }
+                    slots += 1;
+                }
+            }
+        }
+        let rot: Vec<[[f64; 3]; 3]> = (0..nsec)
+            .map(|kk| rotation(a, 2.0 * PI * kk as f64 / nsec as f64))
+            .collect();
+        let mut cyc = Cyclic {
+            sectors: nsec,
+            slots,
+            dof_of,
+            rot,
+            k_terms: Vec::new(),
+            m_terms: Vec::new(),
+            axis: Cylinder {
+                origin: axis.origin,
+                axis: a,
+            },
+            mismatch: 0.0,
+        };
+        cyc.k_terms = cyc.terms(k);
+        cyc.m_terms = cyc.terms(m);
+        for (name, mat, terms) in [("K", k, &cyc.k_terms), ("M", m, &cyc.m_terms)] {
+            let mismatch = cyc.check(mat, terms);
+            cyc.mismatch = cyc.mismatch.max(mismatch);
+            if !(mismatch <= 1e-9) {
+                return Err(NotCyclic::Matrix {
+                    matrix: name,
+                    mismatch,
+                });
+            }
+        }
+        Ok(cyc)
+    }
+
+    /// Number of sectors N.
+    pub fn sectors(&self) -> usize {
+        self.sectors
+    }
+
+    /// DOFs per sector (6 per orbit).
+    pub fn slots(&self) -> usize {
+        self.slots
+    }
+
+    fn ndof(&self) -> usize {
+        self.dof_of.len()
+    }
+
+    fn where_of(&self) -> Vec<(u32, u32)> {
+        let n = self.sectors;
+        let mut w = vec![(0u32, 0u32); self.ndof()];
+        for (i, &d) in self.dof_of.iter().enumerate() {
+            w[d] = ((i / n) as u32, (i % n) as u32);
+        }
+        w
+    }
+
+    /// The circulant blocks `C_{s, s'}(d)` in local axes, read from the
+    /// columns of the sector-0 DOFs (A is symmetric).
+    fn terms(&self, a: SparseColMatRef<'_, usize, f64>) -> Vec<Term> {
+        let n = self.sectors;
+        let w = self.where_of();
+        let mut acc: HashMap<(u32, u32, u32), f64> = HashMap::new();
+        for s in 0..self.slots {
+            let col = self.dof_of[s * n];
+            for (&i, &v) in a.row_idx_of_col_raw(col).iter().zip(a.val_of_col(col)) {
+                let (s2, k2) = w[i];
+                let c2 = (s2 % 6) as usize;
+                let base = s2 - c2 as u32 + 3 * (c2 as u32 / 3);
+                let r = &self.rot[k2 as usize];
+                for cp in 0..3 {
+                    let f = r[c2 % 3][cp];
+                    if f != 0.0 {
+                        *acc.entry((s as u32, base + cp as u32, k2)).or_insert(0.0) += v * f;
+                    }
+                }
+            }
+        }
+        let scale = acc.values().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut t: Vec<Term> = acc
+            .into_iter()
+            .filter(|(_, v)| v.abs() > 1e-15 * scale)
+            .map(|((row, col, d), v)| Term { row, col, d, v })
+            .collect();
+        t.sort_by_key(|t| (t.col, t.row, t.d));
+        t
+    }
+
+    /// Local-axis values of a global vector: `out[slot · N + k]`.
+    fn to_local(&self, x: &[f64]) -> Vec<f64> {
+        let n = self.sectors;
+        let mut out = vec![0.0; self.ndof()];
+        for s0 in (0..self.slots).step_by(3) {
+            for k in 0..n {
+                let r = &self.rot[k];
+                let g = [0, 1, 2].map(|j| x[self.dof_of[(s0 + j) * n + k]]);
+                for i in 0..3 {
+                    out[(s0 + i) * n + k] = r[0][i] * g[0] + r[1][i] * g[1] + r[2][i] * g[2];
+                }
+            }
+        }
+        out
+    }
+
+    /// Global vector from local-axis values.
+    fn to_global(&self, loc: &[f64], out: &mut [f64]) {
+        let n = self.sectors;
+        for s0 in (0..self.slots).step_by(3) {
+            for k in 0..n {
+                let r = &self.rot[k];
+                let l = [0, 1, 2].map(|j| loc[(s0 + j) * n + k]);
+                for i in 0..3 {
+                    out[self.dof_of[(s0 + i) * n + k]] =
+                        r[i][0] * l[0] + r[i][1] * l[1] + r[i][2] * l[2];
+                }
+            }
+        }
+    }
+
+    /// ‖A x − A_cyclic x‖ / ‖A x‖ for a pseudo-random x.
+    fn check(&self, a: SparseColMatRef<'_, usize, f64>, terms: &[Term]) -> f64 {
+        let n = self.sectors;
+        let x = pseudo_random(self.ndof(), 0xC1C1_1C5E);
+        let mut y = vec![0.0; self.ndof()];
+        csc_matvec_into(a, &x, &mut y);
+        let xl = self.to_local(&x);
+        let mut yl = vec![0.0; self.ndof()];
+        for t in terms {
+            let (r, c, d) = (t.row as usize, t.col as usize, t.d as usize);
+            for k in 0..n {
+                yl[r * n + k] += t.v * xl[c * n + (k + d) % n];
+            }
+        }
+        let mut y2 = vec![0.0; self.ndof()];
+        self.to_global(&yl, &mut y2);
+        let num: f64 = y.iter().zip(&y2).map(|(a, b)| (a - b).powi(2)).sum();
+        let den: f64 = y.iter().map(|a| a * a).sum();
+        (num / den.max(f64::MIN_POSITIVE)).sqrt()
+    }
+
+    /// Harmonics 0 … N/2.
+    fn harmonics(&self) -> std::ops::RangeInclusive<usize> {
+        0..=self.sectors / 2
+    }
+
+    /// Whether harmonic h has a real block (h = 0, or h = N/2 for even N).
+    fn is_real(&self, h: usize) -> bool {
+        h == 0 || 2 * h == self.sectors
+    }
+
+    /// The real form of harmonic h of a circulant, symmetrised.
+    fn block(&self, terms: &[Term], h: usize) -> SparseColMat<usize, f64> {
+        let ns = self.slots;
+        let n = self.sectors as f64;
+        let real = self.is_real(h);
+        let mut trip = Vec::with_capacity(terms.len() * if real { 2 } else { 8 });
+        for t in terms {
+            let ang = 2.0 * PI * (h as f64) * (t.d as f64) / n;
+            let (sn, cs) = ang.sin_cos();
+            let (r, c) = (t.row as usize, t.col as usize);
+            let a = 0.5 * t.v * cs;
+            trip.push(Triplet::new(r, c, a));
+            trip.push(Triplet::new(c, r, a));
+            if !real {
+                let b = 0.5 * t.v * sn;
+                trip.push(Triplet::new(ns + r, ns + c, a));
+                trip.push(Triplet::new(ns + c, ns + r, a));
+                // B antisymmetric: B(r,c) = b, B(c,r) = −b; D = [[A, −B], [B, A]].
+                trip.push(Triplet::new(ns + r, c, b));
+                trip.push(Triplet::new(ns + c, r, -b));
+                trip.push(Triplet::new(r, ns + c, -b));
+                trip.push(Triplet::new(c, ns + r, b));
+            }
+        }
+        let dim = if real { ns } else { 2 * ns };
+        SparseColMat::try_new_from_triplets(dim, dim, &trip)
+            .expect("harmonic block indices are in range")
+    }
+
+    fn pairs(&self, which: &[usize]) -> Vec<HarmonicPair> {
+        which
+            .par_iter()
+            .map(|&h| HarmonicPair {
+                h,
+                k: self.block(&self.k_terms, h),
+                m: self.block(&self.m_terms, h),
+            })
+            .collect()
+    }
+
+    /// Expand a harmonic vector (`ns` or `[x; y]` of `2ns`) into the global
+    /// vector `out`, scaled by `scale`.
+    fn expand(&self, h: usize, phi: &[f64], scale: f64, out: &mut [f64]) {
+        let n = self.sectors;
+        let ns = self.slots;
+        let mut loc = vec![0.0; self.ndof()];
+        let real = self.is_real(h);
+        for k in 0..n {
+            let ang = 2.0 * PI * ((h * k) % n) as f64 / n as f64;
+            let (sn, cs) = ang.sin_cos();
+            for s in 0..ns {
+                loc[s * n + k] = scale
+                    * if real {
+                        phi[s] * cs
+                    } else {
+                        phi[s] * cs - phi[ns + s] * sn
+                    };
+            }
+        }
+        self.to_global(&loc, out);
+    }
+
+    /// Modes of `K u = λ M u` as `opts.want` asks, harmonic by harmonic.
+    /// `First(n)` is bracketed with Sturm counts summed over the harmonics,
+    /// then every harmonic is solved for its modes below the bracket; the
+    /// per-harmonic Sturm checks of [`eigen::solve`] make the union
+    /// complete.
+    pub fn solve(&self, opts: &EigenOptions) -> Result<CyclicModes, EigenError> {
+        let t0 = Instant::now();
+        let all: Vec<usize> = self.harmonics().collect();
+        let pairs = self.pairs(&all);
+        let blocks_time = t0.elapsed();
+        let mut stats = EigenStats::default();
+        let t1 = Instant::now();
+        let bound = match opts.want {
+            Want::Below(b) => b,
+            Want::First(0) => {
+                return Ok(CyclicModes {
+                    modes: Modes {
+                        eigenvalues: Vec::new(),
+                        vectors: Mat::zeros(self.ndof(), 0),
+                        residuals: Vec::new(),
+                        stats,
+                    },
+                    harmonic: Vec::new(),
+                    sectors: self.sectors,
+                    blocks_time,
+                    bracket_time: Duration::ZERO,
+                })
+            }
+            Want::First(c) => self.bracket(&pairs, c.min(self.ndof()), &mut stats)?,
+        };
+        let bracket_time = t1.elapsed();
+        // Each harmonic: its modes below the bound.
+        let sub = EigenOptions {
+            want: Want::Below(bound),
+            ordering: eigen::Ordering::Amd,
+            initial_shift: None,
+            ..opts.clone()
+        };
+        let solved: Vec<Result<Modes, EigenError>> = pairs
+            .par_iter()
+            .map(|p| eigen::solve(p.k.as_ref(), p.m.as_ref(), &sub))
+            .collect();
+        let mut list: Vec<(f64, usize, usize, usize)> = Vec::new(); // λ, pair, column, h
+        let mut results = Vec::with_capacity(pairs.len());
+        for (pi, r) in solved.into_iter().enumerate() {
+            let md = r?;
+            accumulate(&mut stats, &md.stats);
+            for (j, &l) in md.eigenvalues.iter().enumerate() {
+                list.push((l, pi, j, pairs[pi].h));
+            }
+            results.push(md);
+        }
+        list.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.3.cmp(&b.3)).then(a.2.cmp(&b.2)));
+        if let Want::First(c) = opts.want {
+            list.truncate(c);
+        }
+        let nd = self.ndof();
+        let mut vectors = Mat::<f64>::zeros(nd, list.len());
+        let n = self.sectors as f64;
+        let cols: Vec<Vec<f64>> = list
+            .par_iter()
+            .map(|&(_, pi, j, h)| {
+                let v = results[pi].vectors.col(j);
+                let phi: Vec<f64> = v.iter().copied().collect();
+                // ‖u‖²_M = N φᵀEφ (real harmonics), N/2 φᵀEφ (pairs).
+                let scale = if self.is_real(h) {
+                    1.0 / n.sqrt()
+                } else {
+                    (2.0 / n).sqrt()
+                };
+                let mut out = vec![0.0; nd];
+                self.expand(h, &phi, scale, &mut out);
+                out
+            })
+            .collect();
+        for (j, c) in cols.iter().enumerate() {
+            for (i, &x) in c.iter().enumerate() {
+                vectors[(i, j)] = x;
+            }
+        }
+        stats.time = t0.elapsed();
+        if let Want::Below(_) = opts.want {
+            stats.sturm_bound = bound;
+        }
+        Ok(CyclicModes {
+            modes: Modes {
+                eigenvalues: list.iter().map(|l| l.0).collect(),
+                residuals: list
+                    .iter()
+                    .map(|&(_, pi, j, _)| results[pi].residuals[j])
+                    .collect(),
+                vectors,
+                stats,
+            },
+            harmonic: list.iter().map(|l| l.3).collect(),
+            sectors: self.sectors,
+            blocks_time,
+            bracket_time,
+        })
+    }
+
+    /// A bound λ with at least `want` eigenvalues of the whole system below
+    /// it, and not many more: geometric bisection on the summed Sturm count.
+    fn bracket(
+        &self,
+        pairs: &[HarmonicPair],
+        want: usize,
+        stats: &mut EigenStats,
+    ) -> Result<f64, EigenError> {
+        let mut counters: Vec<eigen::SturmCounter<'_>> = pairs
+            .iter()
+            .map(|p| eigen::SturmCounter::new(p.k.as_ref(), p.m.as_ref(), &eigen::Ordering::Amd))
+            .collect::<Result<_, _>>()?;
+        let total = |sigma: f64,
+                     counters: &mut Vec<eigen::SturmCounter<'_>>|
+         -> Result<(usize, f64), EigenError> {
+            let r: Vec<Result<(usize, f64), EigenError>> = counters
+                .par_iter_mut()
+                .map(|c| c.count_below(sigma))
+                .collect();
+            let mut sum = 0;
+            let mut used = sigma;
+            for x in r {
+                let (c, s) = x?;
+                sum += c;
+                used = used.max(s);
+            }
+            Ok((sum, used))
+        };
+        let scale = pairs
+            .iter()
+            .map(|p| eigen::diag_ratio_max(p.k.as_ref(), p.m.as_ref()))
+            .fold(0.0, f64::max);
+        let slack = (want / 8).max(4);
+        let mut lo = 0.0f64;
+        let mut hi = 1e-6 * scale;
+        // Grow until the count is reached.
+        let mut grow = 0;
+        loop {
+            let (c, s) = total(hi, &mut counters)?;
+            if c >= want {
+                hi = s;
+                if c <= want + slack {
+                    gather(stats, &counters);
+                    return Ok(hi);
+                }
+                break;
+            }
+            lo = hi;
+            hi *= 4.0;
+            grow += 1;
+            if grow > 40 {
+                gather(stats, &counters);
+                return Err(EigenError::Bracket {
+                    want,
+                    count: c,
+                    bound: hi,
+                });
+            }
+        }
+        // Bisect (geometrically once lo > 0) until want ≤ count ≤ want + slack.
+        for _ in 0..60 {
+            let mid = if lo > 0.0 { (lo * hi).sqrt() } else { 0.5 * hi };
+            let (c, s) = total(mid, &mut counters)?;
+            if c >= want {
+                hi = s;
+                if c <= want + slack {
+                    break;
+                }
+            } else {
+                lo = mid;
+            }
+            if hi - lo <= 1e-9 * hi {
+                break;
+            }
+        }
+        gather(stats, &counters);
+        Ok(hi)
+    }
+
+    /// Factors of the harmonic blocks of K for static solves, `K x = f`.
+    pub fn static_solver(&self) -> CyclicStatic<'_> {
+        CyclicStatic {
+            cyc: self,
+            factors: std::sync::Mutex::new(HashMap::new()),
+        }
+    }
+}
+
+fn accumulate(total: &mut EigenStats, s: &EigenStats) {
+    total.factorizations += s.factorizations;
+    total.runs += s.runs;
+    total.block_steps += s.block_steps;
+    total.operator_columns += s.operator_columns;
+    total.sturm_count += s.sturm_count;
+    total.factor_nnz = total.factor_nnz.max(s.factor_nnz);
+    total.factor_flops = total.factor_flops.max(s.factor_flops);
+    total.symbolic_time += s.symbolic_time;
+    total.factor_time += s.factor_time;
+    total.solve_time += s.solve_time;
+}
+
+fn gather(total: &mut EigenStats, counters: &[eigen::SturmCounter<'_>]) {
+    for c in counters {
+        accumulate(total, &c.stats);
+    }
+}
+
+/// Errors of a cyclic static solve.
+#[derive(Debug, thiserror::Error)]
+#[error("harmonic {harmonic} of the stiffness is not positive definite ({reason}): the structure is not restrained")]
+pub struct CyclicStaticError {
+    pub harmonic: usize,
+    pub reason: String,
+}
+
+/// Static solves `K x = f` through the harmonics; each harmonic that a
+/// right-hand side excites is factorised once (Cholesky) when first needed.
+pub struct CyclicStatic<'a> {
+    cyc: &'a Cyclic,
+    factors: std::sync::Mutex<HashMap<usize, std::sync::Arc<Llt<usize, f64>>>>,
+}
+
+impl CyclicStatic<'_> {
+    /// Solve `K X = F` for the columns of F (system DOF order).
+    pub fn solve(&self, f: MatRef<'_, f64>) -> Result<Mat<f64>, CyclicStaticError> {
+        let cyc = self.cyc;
+        let n = cyc.sectors;
+        let ns = cyc.slots;
+        let nf = n as f64;
+        let hs: Vec<usize> = cyc.harmonics().collect();
+        // Forward transform of each column: x̂_h = Σ_k x_loc(k) e^{−i 2π h k / N}.
+        let spectra: Vec<Vec<(usize, Vec<f64>)>> = (0..f.ncols())
+            .into_par_iter()
+            .map(|j| {
+                let col: Vec<f64> = f.col(j).iter().copied().collect();
+                let loc = cyc.to_local(&col);
+                let mut out = Vec::new();
+                let mut peak = 0.0f64;
+                let mut all = Vec::with_capacity(hs.len());
+                for &h in &hs {
+                    let real = cyc.is_real(h);
+                    let mut v = vec![0.0; if real { ns } else { 2 * ns }];
+                    for k in 0..n {
+                        let ang = 2.0 * PI * ((h * k) % n) as f64 / nf;
+                        let (sn, cs) = ang.sin_cos();
+                        for s in 0..ns {
+                            let x = loc[s * n + k];
+                            v[s] += x * cs;
+                            if !real {
+                                v[ns + s] -= x * sn;
+                            }
+                        }
+                    }
+                    let nrm = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                    peak = peak.max(nrm);
+                    all.push((h, v, nrm));
+                }
+                for (h, v, nrm) in all {
+                    if nrm > 1e-14 * peak {
+                        out.push((h, v));
+                    }
+                }
+                out
+            })
+            .collect();
+        let mut needed: Vec<usize> = spectra.iter().flatten().map(|(h, _)| *h).collect();
+        needed.sort_unstable();
+        needed.dedup();
+        // Factor what is missing.
+        let missing: Vec<usize> = {
+            let f = self.factors.lock().expect("factor cache");
+            needed
+                .iter()
+                .copied()
+                .filter(|h| !f.contains_key(h))
+                .collect()
+        };
+        let fresh: Vec<(usize, Result<Llt<usize, f64>, CyclicStaticError>)> = missing
+            .par_iter()
+            .map(|&h| {
+                let k = cyc.block(&cyc.k_terms, h);
+                (
+                    h,
+                    k.sp_cholesky(Side::Lower).map_err(|e| CyclicStaticError {
+                        harmonic: h,
+                        reason: format!("{e:?}"),
+                    }),
+                )
+            })
+            .collect();
+        {
+            let mut cache = self.factors.lock().expect("factor cache");
+            for (h, r) in fresh {
+                cache.insert(h, std::sync::Arc::new(r?));
+            }
+        }
+        let cache = self.factors.lock().expect("factor cache").clone();
+        let nd = cyc.ndof();
+        let cols: Vec<Vec<f64>> = spectra
+            .par_iter()
+            .map(|spec| {
+                // x_loc = (1/N)[x̂_0 + (−1)^k x̂_{N/2} + 2 Σ Re(x̂_h e^{i2πhk/N})].
+                let mut total = vec![0.0; nd];
+                let mut part = vec![0.0; nd];
+                for (h, v) in spec {
+                    let rhs = Mat::<f64>::from_fn(v.len(), 1, |i, _| v[i]);
+                    let x = cache[h].solve(&rhs);
+                    let phi: Vec<f64> = x.col(0).iter().copied().collect();
+                    let w = if cyc.is_real(*h) { 1.0 / nf } else { 2.0 / nf };
+                    cyc.expand(*h, &phi, w, &mut part);
+                    for (t, p) in total.iter_mut().zip(&part) {
+                        *t += p;
+                    }
+                }
+                total
+            })
+            .collect();
+        Ok(Mat::from_fn(nd, f.ncols(), |i, j| cols[j][i]))
+    }
+}

@@ -1,0 +1,233 @@
+//! The harmonic (cyclic-symmetry) solver against the general sparse solver
+//! on the same tube, and its refusal of systems that are not periodic.
+//!
+//! Reference: the block-circulant decomposition is an exact change of
+//! basis (D. L. Thomas, "Dynamics of rotationally periodic structures",
+//! Int. J. Numer. Meth. Eng. 14 (1979) 81–102): K u = λ M u of the whole
+//! tube and the N/2 + 1 harmonic problems have the same spectrum, so the
+//! two solvers must agree to their convergence tolerance (10⁻¹² on the
+//! Ritz residual; 10⁻⁹ relative on λ is asserted), and the static solution
+//! through the harmonics must equal the sparse Cholesky solution to
+//! round-off. The harmonic index of each mode is, by construction, its
+//! circumferential wavenumber n, which the independent shape-based
+//! classification must find again.
+
+#[path = "support/tube_modes.rs"]
+mod tube_modes;
+
+use clonk_fem::classify::{classify_all, Cylinder};
+use clonk_fem::cyclic::{Cyclic, NotCyclic};
+use clonk_fem::eigen::{csc_matvec_into, solve, EigenOptions, Want};
+use clonk_fem::mesh::tube::{generate, TubeSpec};
+use clonk_fem::{Assembly, Reduction, ShellModel, ShellSection};
+use faer::linalg::solvers::Solve;
+use faer::sparse::SparseColMat;
+use faer::{Mat, Side};
+use tube_modes::{clamp_by_rbe2, STEEL, THICKNESS};
+
+const R: f64 = 38.62e-3;
+const L: f64 = 0.589;
+
+struct Tube {
+    model: ShellModel,
+    red: Reduction,
+    k: SparseColMat<usize, f64>,
+    m: SparseColMat<usize, f64>,
+}
+
+/// The front tube of the data sheet, coarse: `around` × `along` quads,
+/// end rings tied by RBE2 to clamped centre masters (seed 001 sec. 3.1).
+fn clamped_tube(around: usize, along: usize, perturb: Option<(usize, f64)>) -> Tube {
+    let mut mesh = generate(&TubeSpec::new(R, L, around, along)).unwrap();
+    if let Some((node, dr)) = perturb {
+        let p = &mut mesh.nodes[node];
+        let r = p[1].hypot(p[2]);
+        p[1] *= (r + dr) / r;
+        p[2] *= (r + dr) / r;
+    }
+    let (c, _) = clamp_by_rbe2(&mut mesh).unwrap();
+    let model = ShellModel::new(mesh, ShellSection::new(STEEL, THICKNESS));
+    let asm = Assembly::new(&model).unwrap();
+    let k = asm.stiffness(&model).unwrap();
+    let m = asm.mass(&model).unwrap();
+    let red = Reduction::new(&model.mesh.nodes, &c).unwrap();
+    let k = red.reduce_matrix(&k).unwrap();
+    let m = red.reduce_matrix(&m).unwrap();
+    Tube { model, red, k, m }
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+fn harmonic_modes_equal_the_general_solve() {
+    let t = clamped_tube(24, 30, None);
+    let cyc = Cyclic::detect(
+        t.k.as_ref(),
+        t.m.as_ref(),
+        t.red.dofs(),
+        &t.model.mesh.nodes,
+    )
+    .expect("a generated tube with clamped RBE2 rings is cyclic");
+    assert_eq!(cyc.sectors(), 24);
+    assert_eq!(cyc.slots() * 24, t.red.nreduced());
+    assert!(cyc.mismatch < 1e-12, "circulant mismatch {}", cyc.mismatch);
+
+    let want = Want::First(40);
+    let general = solve(t.k.as_ref(), t.m.as_ref(), &EigenOptions::new(want)).unwrap();
+    let harmonic = cyc.solve(&EigenOptions::new(want)).unwrap();
+    let lam = &harmonic.modes.eigenvalues;
+    assert_eq!(lam.len(), 40);
+    for (j, (a, b)) in lam.iter().zip(&general.eigenvalues).enumerate() {
+        assert!(rel(*a, *b) < 1e-9, "mode {j}: {a} vs {b}");
+    }
+
+    // Full-space residuals and M-orthonormality of the expanded vectors.
+    let n = t.red.nreduced();
+    let phi = &harmonic.modes.vectors;
+    let mut kx = vec![0.0; n];
+    let mut mx = vec![0.0; n];
+    let mut mphi = Mat::<f64>::zeros(n, 40);
+    for j in 0..40 {
+        let x: Vec<f64> = phi.col(j).iter().copied().collect();
+        csc_matvec_into(t.k.as_ref(), &x, &mut kx);
+        csc_matvec_into(t.m.as_ref(), &x, &mut mx);
+        let r: f64 = kx
+            .iter()
+            .zip(&mx)
+            .map(|(a, b)| (a - lam[j] * b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let s: f64 = kx.iter().map(|a| a * a).sum::<f64>().sqrt();
+        assert!(r / s < 1e-7, "mode {j}: full-space residual {}", r / s);
+        for i in 0..n {
+            mphi[(i, j)] = mx[i];
+        }
+    }
+    let gram = phi.transpose() * &mphi;
+    for i in 0..40 {
+        for j in 0..40 {
+            let e = (gram[(i, j)] - if i == j { 1.0 } else { 0.0 }).abs();
+            assert!(e < 1e-10, "ΦᵀMΦ[{i},{j}] off by {e}");
+        }
+    }
+
+    // The harmonic index is the circumferential wavenumber the shapes show.
+    let mut shapes = Mat::<f64>::zeros(t.red.nfull(), 40);
+    for j in 0..40 {
+        let x: Vec<f64> = phi.col(j).iter().copied().collect();
+        for (i, u) in t.red.expand(&x).unwrap().into_iter().enumerate() {
+            shapes[(i, j)] = u;
+        }
+    }
+    let freqs = harmonic.modes.frequencies_hz();
+    let cyl = Cylinder {
+        origin: [0.0; 3],
+        axis: [1.0, 0.0, 0.0],
+    };
+    let classes = classify_all(&t.model.mesh.nodes, &cyl, &freqs, shapes.as_ref(), 1e-3).unwrap();
+    for (c, &h) in classes.iter().zip(&harmonic.harmonic) {
+        assert_eq!(c.class.n, h, "mode {} at {:.1} Hz", c.index, c.frequency);
+    }
+
+    // All modes below a bound: the same set as the general solver's.
+    let bound = 0.5 * (lam[29] + lam[30]);
+    let below = cyc.solve(&EigenOptions::new(Want::Below(bound))).unwrap();
+    let gen_below = solve(
+        t.k.as_ref(),
+        t.m.as_ref(),
+        &EigenOptions::new(Want::Below(bound)),
+    )
+    .unwrap();
+    assert_eq!(below.modes.eigenvalues.len(), gen_below.eigenvalues.len());
+    for (a, b) in below.modes.eigenvalues.iter().zip(&gen_below.eigenvalues) {
+        assert!(rel(*a, *b) < 1e-9, "{a} vs {b}");
+    }
+}
+
+#[test]
+fn harmonic_static_solve_equals_sparse_cholesky() {
+    let t = clamped_tube(16, 12, None);
+    let cyc = Cyclic::detect(
+        t.k.as_ref(),
+        t.m.as_ref(),
+        t.red.dofs(),
+        &t.model.mesh.nodes,
+    )
+    .unwrap();
+    let n = t.red.nreduced();
+    // Column 0: a lateral inertia load (harmonic 1 only); column 1: a
+    // pseudo-random load that excites every harmonic.
+    let mut f = Mat::<f64>::zeros(n, 2);
+    let ones_y: Vec<f64> = t
+        .red
+        .dofs()
+        .iter()
+        .map(|d| if d.component == 1 { 1.0 } else { 0.0 })
+        .collect();
+    let mut my = vec![0.0; n];
+    csc_matvec_into(t.m.as_ref(), &ones_y, &mut my);
+    let mut s = 0x1234_5678u64;
+    for i in 0..n {
+        f[(i, 0)] = my[i];
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        f[(i, 1)] = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+    }
+    let x = cyc.static_solver().solve(f.as_ref()).unwrap();
+    let llt = t.k.sp_cholesky(Side::Lower).unwrap();
+    let xr = llt.solve(&f);
+    for j in 0..2 {
+        let num: f64 = (0..n)
+            .map(|i| (x[(i, j)] - xr[(i, j)]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let den: f64 = (0..n).map(|i| xr[(i, j)].powi(2)).sum::<f64>().sqrt();
+        assert!(
+            num / den < 1e-10,
+            "column {j}: relative difference {}",
+            num / den
+        );
+    }
+}
+
+#[test]
+fn a_broken_symmetry_falls_back() {
+    // One wall node moved 10 µm outward: the nodes are no longer evenly
+    // spaced on their ring (detected from the geometry).
+    let t = clamped_tube(16, 8, Some((16 * 4 + 3, 1e-5)));
+    let e = Cyclic::detect(
+        t.k.as_ref(),
+        t.m.as_ref(),
+        t.red.dofs(),
+        &t.model.mesh.nodes,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, NotCyclic::Uneven { .. } | NotCyclic::Matrix { .. }),
+        "{e}"
+    );
+
+    // Geometry periodic, matrix not: one element twice as thick.
+    let mut t = clamped_tube(16, 8, None);
+    t.model.mesh.elements[37].property = 7;
+    t.model
+        .sections
+        .insert(7, ShellSection::new(STEEL, 2.0 * THICKNESS));
+    let asm = Assembly::new(&t.model).unwrap();
+    let k = t
+        .red
+        .reduce_matrix(&asm.stiffness(&t.model).unwrap())
+        .unwrap();
+    let e =
+        Cyclic::detect(k.as_ref(), t.m.as_ref(), t.red.dofs(), &t.model.mesh.nodes).unwrap_err();
+    match e {
+        NotCyclic::Matrix { matrix, mismatch } => {
+            assert_eq!(matrix, "K");
+            assert!(mismatch > 1e-3, "{mismatch}");
+        }
+        other => panic!("expected a matrix mismatch, got {other}"),
+    }
+}
