@@ -67,6 +67,10 @@ enum Command {
         /// Keep the fixed-interface modes below this frequency (`12kHz`).
         #[arg(long)]
         fmax: Option<String>,
+        /// Solve the interior as one sparse problem even when it is
+        /// rotationally periodic (the harmonic solver is the default).
+        #[arg(long)]
+        no_cyclic: bool,
     },
     /// ISO 6336-1 mesh stiffness of one gear pair, and its stiffness curve.
     Gear {
@@ -216,11 +220,13 @@ fn main() -> ExitCode {
             out,
             count,
             fmax,
+            no_cyclic,
         } => reduce::run(&reduce::ReduceArgs {
             component: &component,
             out: &out,
             count,
             fmax: fmax.as_deref(),
+            cyclic: !no_cyclic,
         }),
         Command::Gear {
             file,

@@ -17,6 +17,8 @@ pub struct ReduceArgs<'a> {
     pub out: &'a Path,
     pub count: Option<usize>,
     pub fmax: Option<&'a str>,
+    /// Use the harmonic solver when the interior is rotationally periodic.
+    pub cyclic: bool,
 }
 
 /// Seed 001 Table 1 rows of the three tubes: mass (kg), Ixx, Iyy, Izz
@@ -74,6 +76,7 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
     };
     let mut opts = ReduceOptions::new(&sc.name, sc.masters.clone(), selection);
     opts.damping = comp.damping;
+    opts.cyclic = a.cyclic;
     opts.outputs = sc.outputs.iter().map(|(n, i, _)| (n.clone(), *i)).collect();
     for (n, i, d) in &sc.outputs {
         let x = sc.model.mesh.nodes[*i];
@@ -161,6 +164,14 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
         t0.elapsed().as_secs_f64()
     );
     let es = &stats.eigen_stats;
+    match (stats.cyclic_sectors, &stats.cyclic_fallback) {
+        (Some(n), _) => println!(
+            "  interior         rotationally periodic, {n} sectors: solved in {} harmonics",
+            n / 2 + 1
+        ),
+        (None, Some(why)) => println!("  interior         general sparse solve ({why})"),
+        (None, None) => println!("  interior         general sparse solve (cyclic solver off)"),
+    }
     println!(
         "  eigen work       {} factorisations (nnz(L) {}, {:.2e} multiply-adds each) {:.2} s, {} Lanczos runs, {} block steps, {} operator columns (solves {:.2} s)",
         es.factorizations,

@@ -16,7 +16,7 @@
 
 use std::time::{Duration, Instant};
 
-use clonk_fem::eigen::{self, EigenOptions, Want};
+use clonk_fem::eigen::{self, sym_mul_into, EigenOptions, Want};
 use clonk_fem::ordering::DofPoints;
 use clonk_fem::{Assembly, Constraints, Reduction, ShellModel};
 use faer::linalg::solvers::Solve;
@@ -53,6 +53,11 @@ pub struct ReduceOptions {
     /// the highest fixed-interface modes, so the count is unchanged; a
     /// count below `6(k−1) + 6k` (k interfaces) keeps the plain basis.
     pub residual_vectors: bool,
+    /// Use the harmonic (cyclic-symmetry) solver of [`clonk_fem::cyclic`]
+    /// for the constraint modes and the fixed-interface modes when the
+    /// interior is rotationally periodic (checked on K and M; otherwise the
+    /// general sparse path runs and the reason is recorded).
+    pub cyclic: bool,
 }
 
 impl ReduceOptions {
@@ -67,6 +72,7 @@ impl ReduceOptions {
             damping: 0.005,
             second_order_invariants: true,
             residual_vectors: true,
+            cyclic: true,
         }
     }
 }
@@ -88,6 +94,10 @@ pub struct ReduceStats {
     pub total: Duration,
     /// Eigen solver work (factorisations, Lanczos runs).
     pub eigen_stats: eigen::EigenStats,
+    /// Sectors of the cyclic solver, when it was used.
+    pub cyclic_sectors: Option<usize>,
+    /// Why the cyclic solver was not used (when it was asked for).
+    pub cyclic_fallback: Option<String>,
     /// max |Nᵀ M̂ N − I|.
     pub orthonormality_mass: f64,
     /// max |Nᵀ K̂ N − diag ω²| / max ω².
@@ -262,15 +272,42 @@ pub fn reduce_with_basis(
     let (k_ii, k_ib, k_bb) = partition(&kr, &idofs, &local, &is_b, nb);
     let (m_ii, m_ib, m_bb) = partition(&mr, &idofs, &local, &is_b, nb);
 
-    // Constraint modes: one sparse Cholesky of K_II, nb solves.
+    // The interior in harmonics, when it is rotationally periodic.
     let t0 = Instant::now();
-    let llt = k_ii.sp_cholesky(Side::Lower).map_err(|e| {
+    let (cyclic, cyclic_fallback) = if opts.cyclic {
+        let dofs: Vec<clonk_fem::Dof> = idofs.iter().map(|&r| red.dofs()[r]).collect();
+        match clonk_fem::cyclic::Cyclic::detect(k_ii.as_ref(), m_ii.as_ref(), &dofs, &mesh.nodes) {
+            Ok(c) => (Some(c), None),
+            Err(e) => (None, Some(e.to_string())),
+        }
+    } else {
+        (None, None)
+    };
+    let cyclic_static = cyclic.as_ref().map(|c| c.static_solver());
+
+    // Constraint modes: one sparse Cholesky of K_II (or one per excited
+    // harmonic), nb solves.
+    let restraint = |e: String| {
         num_err(
-            "sparse Cholesky of K_II",
-            format!("{e:?}: the interior is not restrained by the interfaces (a mechanism)"),
+            "factorisation of K_II",
+            format!("{e}: the interior is not restrained by the interfaces (a mechanism)"),
         )
-    })?;
-    let mut phi_ic = llt.solve(&k_ib);
+    };
+    let llt = match cyclic_static {
+        Some(_) => None,
+        None => Some(
+            k_ii.sp_cholesky(Side::Lower)
+                .map_err(|e| restraint(format!("{e:?}")))?,
+        ),
+    };
+    let solve_ii = |f: &Mat<f64>| -> Result<Mat<f64>, CmsError> {
+        match (&cyclic_static, &llt) {
+            (Some(cs), _) => cs.solve(f.as_ref()).map_err(|e| restraint(e.to_string())),
+            (None, Some(l)) => Ok(l.solve(f)),
+            (None, None) => unreachable!("one of the two factorisations exists"),
+        }
+    };
+    let mut phi_ic = solve_ii(&k_ib)?;
     for v in phi_ic.col_iter_mut() {
         for x in v.iter_mut() {
             *x = -*x;
@@ -303,29 +340,43 @@ pub fn reduce_with_basis(
             DofPoints::of_reduction(&red, &mesh.nodes).subset(&idofs),
         ));
         let mut attempt = 0;
-        loop {
-            match eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &eo) {
-                Ok(m) => break m,
-                Err(eigen::EigenError::Factorization { .. }) if attempt < 4 => {
-                    attempt += 1;
-                    eo.max_basis = eo.max_basis * 7 / 8 + attempt;
-                    eo.block_size = [3, 2, 4, 5, 2][attempt];
-                    eo.initial_shift = None;
-                }
-                // "The first n" is ill-posed when modes n and n + 1 are a
-                // degenerate pair (no shift separates them): ask for one
-                // more and keep the first n (one member of the pair).
-                Err(eigen::EigenError::MissedModes { .. }) if attempt < 3 => {
-                    attempt += 1;
-                    if let Want::First(n) = eo.want {
-                        eo.want = Want::First(n + 1);
-                    }
-                }
+        if let Some(c) = &cyclic {
+            let mut eo = EigenOptions::new(want);
+            eo.ordering = eigen::Ordering::Amd;
+            match c.solve(&eo) {
+                Ok(cm) => cm.modes,
                 Err(source) => {
                     return Err(CmsError::Eigen {
                         component: name.to_string(),
                         source,
                     })
+                }
+            }
+        } else {
+            loop {
+                match eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &eo) {
+                    Ok(m) => break m,
+                    Err(eigen::EigenError::Factorization { .. }) if attempt < 4 => {
+                        attempt += 1;
+                        eo.max_basis = eo.max_basis * 7 / 8 + attempt;
+                        eo.block_size = [3, 2, 4, 5, 2][attempt];
+                        eo.initial_shift = None;
+                    }
+                    // "The first n" is ill-posed when modes n and n + 1 are a
+                    // degenerate pair (no shift separates them): ask for one
+                    // more and keep the first n (one member of the pair).
+                    Err(eigen::EigenError::MissedModes { .. }) if attempt < 3 => {
+                        attempt += 1;
+                        if let Want::First(n) = eo.want {
+                            eo.want = Want::First(n + 1);
+                        }
+                    }
+                    Err(source) => {
+                        return Err(CmsError::Eigen {
+                            component: name.to_string(),
+                            source,
+                        })
+                    }
                 }
             }
         }
@@ -355,7 +406,7 @@ pub fn reduce_with_basis(
         ModeSelection::MaxFrequency(_) => opts.residual_vectors,
     };
     let resid = if use_resid {
-        let x = residual_inertia_vectors(&llt, &m_ii, &m_ib, &phi_ic, &modes.vectors);
+        let x = residual_inertia_vectors(&solve_ii, &m_ii, &m_ib, &phi_ic, &modes.vectors)?;
         if nfix_count.is_some() && x.ncols() < nb {
             return Err(sel_err(format!(
                 "only {} of the {nb} residual inertia vectors are independent of the fixed-interface modes; reduce without residual vectors",
@@ -389,23 +440,9 @@ pub fn reduce_with_basis(
     }
     let par = Par::Seq;
     let mut y = Mat::<f64>::zeros(nr, r);
-    sparse_dense_matmul(
-        y.as_mut(),
-        Accum::Replace,
-        mr.as_ref(),
-        psi.as_ref(),
-        1.0,
-        par,
-    );
+    sym_mul_into(mr.as_ref(), psi.as_ref(), y.as_mut());
     let m_hat = symmetrise(&(psi.transpose() * &y));
-    sparse_dense_matmul(
-        y.as_mut(),
-        Accum::Replace,
-        kr.as_ref(),
-        psi.as_ref(),
-        1.0,
-        par,
-    );
+    sym_mul_into(kr.as_ref(), psi.as_ref(), y.as_mut());
     let k_hat = symmetrise(&(psi.transpose() * &y));
     drop(y);
     let _ = (&m_ib, &m_bb, &k_bb);
@@ -603,6 +640,8 @@ pub fn reduce_with_basis(
         invariants: t_inv,
         total: t_start.elapsed(),
         eigen_stats: modes.stats.clone(),
+        cyclic_sectors: cyclic.as_ref().map(|c| c.sectors()),
+        cyclic_fallback,
         orthonormality_mass: om,
         orthonormality_stiffness: ok,
         rigid_residual,
@@ -635,35 +674,23 @@ pub fn reduce_with_basis(
 /// mode-acceleration argument). The factorisation of `K_II` is the one
 /// of the constraint modes, so the vectors cost `nb` solves.
 fn residual_inertia_vectors(
-    llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
+    solve_ii: &dyn Fn(&Mat<f64>) -> Result<Mat<f64>, CmsError>,
     m_ii: &SparseColMat<usize, f64>,
     m_ib: &Mat<f64>,
     phi_ic: &Mat<f64>,
     phi_in: &Mat<f64>,
-) -> Mat<f64> {
+) -> Result<Mat<f64>, CmsError> {
     let (ni, nb) = (phi_ic.nrows(), phi_ic.ncols());
-    let mut load = m_ib.clone();
-    sparse_dense_matmul(
-        load.as_mut(),
-        Accum::Add,
-        m_ii.as_ref(),
-        phi_ic.as_ref(),
-        1.0,
-        Par::Seq,
-    );
-    let mut x = llt.solve(&load);
+    // M_II Φ_IC + M_IB (M_II symmetric, both triangles stored).
+    let mut load = Mat::<f64>::zeros(ni, nb);
+    sym_mul_into(m_ii.as_ref(), phi_ic.as_ref(), load.as_mut());
+    load += m_ib;
+    let mut x = solve_ii(&load)?;
     let mut mx = Mat::<f64>::zeros(ni, nb);
     // M_II Φ_IN and the factor of the normal modes' Gram (≈ I; solved
     // exactly for safety), formed once for the three projections below.
     let mut mphi = Mat::<f64>::zeros(ni, phi_in.ncols());
-    sparse_dense_matmul(
-        mphi.as_mut(),
-        Accum::Replace,
-        m_ii.as_ref(),
-        phi_in.as_ref(),
-        1.0,
-        Par::Seq,
-    );
+    sym_mul_into(m_ii.as_ref(), phi_in.as_ref(), mphi.as_mut());
     let gram_llt = symmetrise(&(phi_in.transpose() * &mphi))
         .llt(Side::Lower)
         .ok();
@@ -680,17 +707,10 @@ fn residual_inertia_vectors(
     };
     project_out(&mut x);
     project_out(&mut x);
-    sparse_dense_matmul(
-        mx.as_mut(),
-        Accum::Replace,
-        m_ii.as_ref(),
-        x.as_ref(),
-        1.0,
-        Par::Seq,
-    );
+    sym_mul_into(m_ii.as_ref(), x.as_ref(), mx.as_mut());
     let gram = symmetrise(&(x.transpose() * &mx));
     let Ok(eig) = gram.self_adjoint_eigen(Side::Lower) else {
-        return Mat::zeros(ni, 0);
+        return Ok(Mat::zeros(ni, 0));
     };
     let vals: Vec<f64> = (0..nb).map(|i| eig.S()[i]).collect();
     let vmax = vals.iter().copied().fold(0.0f64, f64::max);
@@ -703,7 +723,7 @@ fn residual_inertia_vectors(
     });
     let mut out = &x * &t;
     project_out(&mut out);
-    out
+    Ok(out)
 }
 
 /// Splits a reduced matrix into the sparse interior block and the dense
@@ -832,7 +852,6 @@ fn invariants(
 ) -> Invariants {
     let nfull = m.nrows();
     let nq = phi.ncols();
-    let par = Par::Seq;
     // Rigid fields: translations e_a, rotations about e_a (u = e_a × x, θ = e_a).
     let mut rf = Mat::<f64>::zeros(nfull, 6);
     for (p, x) in nodes.iter().enumerate() {
@@ -848,14 +867,7 @@ fn invariants(
         }
     }
     let mut mr = Mat::<f64>::zeros(nfull, 6);
-    sparse_dense_matmul(
-        mr.as_mut(),
-        Accum::Replace,
-        m.as_ref(),
-        rf.as_ref(),
-        1.0,
-        par,
-    );
+    sym_mul_into(m.as_ref(), rf.as_ref(), mr.as_mut());
     let rr = rf.transpose() * &mr; // 6 × 6
     let mass = (rr[(0, 0)] + rr[(1, 1)] + rr[(2, 2)]) / 3.0;
     // tᵀ M r_b = ∫ρ e_a·(e_b × x) = ε_abc S_c
@@ -880,7 +892,7 @@ fn invariants(
         }
     }
     let mut mphi = Mat::<f64>::zeros(nfull, nq);
-    sparse_dense_matmul(mphi.as_mut(), Accum::Replace, m.as_ref(), phi, 1.0, par);
+    sym_mul_into(m.as_ref(), phi.as_ref(), mphi.as_mut());
     let g6 = phi.transpose() * &mphi;
     let i6: Vec<f64> = (0..nq * nq).map(|t| g6[(t / nq, t % nq)]).collect();
     // C Φ: columns a·nq + j hold e_a × φ_j.
@@ -913,14 +925,7 @@ fn invariants(
     if second_order {
         // I9_jk(a, b) = (e_a × φ_j)ᵀ M (e_b × φ_k)
         let mut mc = Mat::<f64>::zeros(nfull, 3 * nq);
-        sparse_dense_matmul(
-            mc.as_mut(),
-            Accum::Replace,
-            m.as_ref(),
-            cphi.as_ref(),
-            1.0,
-            par,
-        );
+        sym_mul_into(m.as_ref(), cphi.as_ref(), mc.as_mut());
         let g9 = cphi.transpose() * &mc;
         let n3 = 3 * nq;
         i9 = vec![0.0; n3 * n3];
