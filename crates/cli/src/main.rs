@@ -52,6 +52,10 @@ enum Command {
         /// Output directory for modes.csv and modes.h5.
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Solve as one sparse problem even when the clamped component is
+        /// rotationally periodic (the harmonic solver is the default).
+        #[arg(long)]
+        no_cyclic: bool,
     },
     /// Craig–Bampton superelement of a flexible component (orthonormal
     /// elastic modes, floating-frame inertia invariants) as an HDF5 file.
@@ -209,11 +213,13 @@ fn main() -> ExitCode {
             fmax,
             count,
             out,
+            no_cyclic,
         } => modes::run(&modes::ModesArgs {
             component: &component,
             fmax: fmax.as_deref(),
             count,
             out: &out,
+            cyclic: !no_cyclic,
         }),
         Command::Reduce {
             component,

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use clonk_fem::classify::{ClassifiedMode, ModeKind};
 use clonk_fem::eigen::Want;
-use clonk_fem::modal::{analyse, ModalResult};
+use clonk_fem::modal::{analyse_with, ModalResult};
 use clonk_model::component::shell_model;
 use clonk_model::units::Dim;
 use clonk_signal::h5::{Attr, FileKind, H5File};
@@ -22,6 +22,8 @@ pub struct ModesArgs<'a> {
     pub fmax: Option<&'a str>,
     pub count: Option<usize>,
     pub out: &'a Path,
+    /// Use the harmonic solver when the system is rotationally periodic.
+    pub cyclic: bool,
 }
 
 /// Frequencies below this are rigid-body modes of a free component (Hz):
@@ -104,7 +106,7 @@ pub fn run(a: &ModesArgs<'_>) -> anyhow::Result<Outcome> {
             Want::First(n) => format!("the first {n} modes"),
         }
     );
-    let res = match analyse(&sc.model, &sc.masters, &sc.clamp, want, true) {
+    let res = match analyse_with(&sc.model, &sc.masters, &sc.clamp, want, true, a.cyclic) {
         Ok(r) => r,
         Err(e) => {
             eprintln!(
@@ -121,6 +123,14 @@ pub fn run(a: &ModesArgs<'_>) -> anyhow::Result<Outcome> {
     h5.write(&a.out.join("modes.h5"))?;
 
     print_table(&res);
+    match (res.cyclic_sectors, &res.cyclic_fallback) {
+        (Some(n), _) => println!(
+            "rotationally periodic: {n} sectors, solved in {} harmonics (harmonic index = n)",
+            n / 2 + 1
+        ),
+        (None, Some(why)) => println!("general sparse solve ({why})"),
+        (None, None) => println!("general sparse solve (harmonic solver off)"),
+    }
     let t = &res.timings;
     println!(
         "{} modes, {} → {} DOF after RBE2 ties and clamps; time {:.2} s (mesh {:.2}, assembly {:.2}, reduction {:.2}, eigen {:.2} with {} factorisations, classification {:.2})",

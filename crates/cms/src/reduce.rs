@@ -673,8 +673,11 @@ pub fn reduce_with_basis(
 /// the square of the cut-off ratio instead of its first power (the
 /// mode-acceleration argument). The factorisation of `K_II` is the one
 /// of the constraint modes, so the vectors cost `nb` solves.
+/// `X = K_II⁻¹ F`, by the sparse Cholesky or through the harmonics.
+type InteriorSolve<'a> = dyn Fn(&Mat<f64>) -> Result<Mat<f64>, CmsError> + 'a;
+
 fn residual_inertia_vectors(
-    solve_ii: &dyn Fn(&Mat<f64>) -> Result<Mat<f64>, CmsError>,
+    solve_ii: &InteriorSolve<'_>,
     m_ii: &SparseColMat<usize, f64>,
     m_ib: &Mat<f64>,
     phi_ic: &Mat<f64>,

@@ -485,3 +485,74 @@ fn static_stiffness_between_interfaces_equals_full_model() {
         assert!(e.abs() < 1e-9, "compliance {d}: {e:e}");
     }
 }
+
+/// The harmonic path (used above: the generated tube is rotationally
+/// periodic) against the general sparse path on the same tube. Reference:
+/// the block-circulant decomposition is an exact change of basis (Thomas,
+/// Int. J. Numer. Meth. Eng. 14 (1979) 81–102), so the superelement's
+/// frequencies and its rigid-body invariants must agree to the solvers'
+/// tolerance; the bases may differ inside degenerate pairs only.
+#[test]
+fn harmonic_and_general_paths_give_the_same_superelement() {
+    let c = case();
+    assert_eq!(
+        c.stats.cyclic_sectors,
+        Some(24),
+        "{:?}",
+        c.stats.cyclic_fallback
+    );
+    let (model, a, b) = common::generated(0.03862, 0.589, 24, 40);
+    let mut opts = common::options("front_tube", a, b, ModeSelection::Count(91));
+    opts.cyclic = false;
+    let (se, stats, _) = reduce_with_basis(&model, &opts).unwrap();
+    assert_eq!(stats.cyclic_sectors, None);
+    assert_eq!(se.omega2.len(), c.se.omega2.len());
+    for (j, (x, y)) in c.se.omega2.iter().zip(&se.omega2).enumerate() {
+        assert!(
+            (x - y).abs() <= 1e-9 * y,
+            "mode {j}: ω² {x} (harmonic) vs {y} (general)"
+        );
+    }
+    for (j, (x, y)) in
+        c.se.selection
+            .fixed_interface_hz
+            .iter()
+            .zip(&se.selection.fixed_interface_hz)
+            .enumerate()
+    {
+        // The general solver leaves the second member of a few degenerate
+        // pairs at 2e-7 relative (its Ritz test is on the shift-inverted
+        // operator); the harmonic path gets both members from one block.
+        assert!(
+            (x - y).abs() <= 1e-6 * y,
+            "fixed-interface mode {j}: {x} vs {y} Hz"
+        );
+    }
+    // An axisymmetric mesh makes the n ≥ 1 pairs exactly degenerate: the
+    // harmonic path returns them equal to round-off.
+    let f = &c.se.selection.fixed_interface_hz;
+    let mut pairs = 0;
+    for w in f.windows(2) {
+        if (w[1] - w[0]).abs() < 1e-6 * w[0] {
+            assert!(
+                (w[1] - w[0]).abs() <= 1e-11 * w[0],
+                "pair {} / {} Hz",
+                w[0],
+                w[1]
+            );
+            pairs += 1;
+        }
+    }
+    assert!(
+        pairs >= 20,
+        "{pairs} degenerate pairs among {} modes",
+        f.len()
+    );
+    let (p, q) = (&c.se.invariants, &se.invariants);
+    assert!((p.mass - q.mass).abs() <= 1e-12 * q.mass);
+    for i in 0..3 {
+        for k in 0..3 {
+            assert!((p.inertia[i][k] - q.inertia[i][k]).abs() <= 1e-12 * q.inertia[0][0]);
+        }
+    }
+}

@@ -2,9 +2,12 @@
 //! clamped–clamped ends, solved by clonk or written as a CalculiX deck.
 //!
 //! ```text
-//! peer_tube clonk MESH.msh [--fmax HZ] [--count N]
-//!     prints one line per mode `mode freq_hz` and a last line
-//!     `# clonk DOF modes seconds` (mesh read to frequencies, wall clock)
+//! peer_tube clonk MESH.msh [--fmax HZ] [--count N] [--general]
+//!     prints one line per mode `mode freq_hz`, a line `# path …` (the
+//!     harmonic solver of clonk_fem::cyclic when the clamped tube is
+//!     rotationally periodic, as `clonk modes` does; `--general` forces the
+//!     one sparse problem) and a last line `# clonk DOF modes seconds`
+//!     (mesh read to frequencies, wall clock)
 //! peer_tube inp MESH.msh OUT.inp --count N [--fmax HZ]
 //!     writes a CalculiX input: the mesh's quads as S4 shells (thickness
 //!     1.65 mm, steel), all six DOFs of the `end_a` and `end_b` rings fixed,
@@ -37,6 +40,7 @@ struct Args {
     out: Option<PathBuf>,
     fmax: f64,
     count: Option<usize>,
+    general: bool,
 }
 
 fn parse() -> Result<Args, String> {
@@ -47,8 +51,10 @@ fn parse() -> Result<Args, String> {
     let mut out = None;
     let mut fmax = 12000.0;
     let mut count = None;
+    let mut general = false;
     while let Some(a) = it.next() {
         match a.as_str() {
+            "--general" => general = true,
             "--fmax" => {
                 fmax = it
                     .next()
@@ -72,6 +78,7 @@ fn parse() -> Result<Args, String> {
         out,
         fmax,
         count,
+        general,
     })
 }
 
@@ -111,11 +118,24 @@ fn run_clonk(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     eo.ordering = clonk_fem::eigen::Ordering::NestedDissection(std::sync::Arc::new(
         clonk_fem::ordering::DofPoints::of_reduction(&red, &model.mesh.nodes),
     ));
-    let modes = solve(kr.as_ref(), mr.as_ref(), &eo)?;
+    let cyclic = if a.general {
+        Err("--general".to_string())
+    } else {
+        clonk_fem::cyclic::Cyclic::detect(kr.as_ref(), mr.as_ref(), red.dofs(), &model.mesh.nodes)
+            .map_err(|e| e.to_string())
+    };
+    let modes = match &cyclic {
+        Ok(c) => c.solve(&EigenOptions::new(want))?.modes,
+        Err(_) => solve(kr.as_ref(), mr.as_ref(), &eo)?,
+    };
     let secs = t0.elapsed().as_secs_f64();
     let freqs = modes.frequencies_hz();
     for (i, f) in freqs.iter().enumerate() {
         println!("{} {:.6}", i + 1, f);
+    }
+    match &cyclic {
+        Ok(c) => println!("# path harmonic, {} sectors", c.sectors()),
+        Err(why) => println!("# path general sparse ({why})"),
     }
     println!(
         "# clonk {} {} {:.3} eigen {:.3}",

@@ -705,6 +705,9 @@ pub struct CyclicStaticError {
     pub reason: String,
 }
 
+/// A harmonic's Cholesky factor, or why it failed.
+type Factored = Result<Llt<usize, f64>, CyclicStaticError>;
+
 /// Static solves `K x = f` through the harmonics; each harmonic that a
 /// right-hand side excites is factorised once (Cholesky) when first needed.
 pub struct CyclicStatic<'a> {
@@ -767,7 +770,7 @@ impl CyclicStatic<'_> {
                 .filter(|h| !f.contains_key(h))
                 .collect()
         };
-        let fresh: Vec<(usize, Result<Llt<usize, f64>, CyclicStaticError>)> = missing
+        let fresh: Vec<(usize, Factored)> = missing
             .par_iter()
             .map(|&h| {
                 let k = cyc.block(&cyc.k_terms, h);

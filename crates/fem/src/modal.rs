@@ -161,6 +161,12 @@ pub struct ModalResult {
     pub ndof_full: usize,
     pub ndof_reduced: usize,
     pub timings: Timings,
+    /// Sectors, when the harmonic solver of [`crate::cyclic`] was used.
+    pub cyclic_sectors: Option<usize>,
+    /// Why it was not (when it was asked for).
+    pub cyclic_fallback: Option<String>,
+    /// Harmonic index of each mode (harmonic solver only).
+    pub harmonic: Option<Vec<usize>>,
 }
 
 /// Fit a cylinder axis to the nodes: the centroid and the direction of
@@ -204,6 +210,20 @@ pub fn analyse(
     want: Want,
     classify: bool,
 ) -> Result<ModalResult, ModalError> {
+    analyse_with(model, masters, clamp, want, classify, true)
+}
+
+/// [`analyse`], choosing whether a rotationally periodic system is solved
+/// harmonic by harmonic ([`crate::cyclic`], when `cyclic` is set and the
+/// reduced K and M pass its check) or as one sparse problem.
+pub fn analyse_with(
+    model: &ShellModel,
+    masters: &[(String, usize)],
+    clamp: &[String],
+    want: Want,
+    classify: bool,
+    cyclic: bool,
+) -> Result<ModalResult, ModalError> {
     let fem = |stage: &'static str| move |source: FemError| ModalError::Fem { stage, source };
     let mut timings = Timings::default();
 
@@ -227,11 +247,28 @@ pub fn analyse(
     timings.reduction = t0.elapsed().as_secs_f64();
 
     let t0 = Instant::now();
-    let mut eo = EigenOptions::new(want);
-    eo.ordering = eigen::Ordering::NestedDissection(std::sync::Arc::new(
-        crate::ordering::DofPoints::of_reduction(&red, &model.mesh.nodes),
-    ));
-    let modes = eigen::solve(kr.as_ref(), mr.as_ref(), &eo)?;
+    let (sym, cyclic_fallback) = if cyclic {
+        match crate::cyclic::Cyclic::detect(kr.as_ref(), mr.as_ref(), red.dofs(), &model.mesh.nodes)
+        {
+            Ok(c) => (Some(c), None),
+            Err(e) => (None, Some(e.to_string())),
+        }
+    } else {
+        (None, None)
+    };
+    let (modes, harmonic) = match &sym {
+        Some(c) => {
+            let cm = c.solve(&EigenOptions::new(want))?;
+            (cm.modes, Some(cm.harmonic))
+        }
+        None => {
+            let mut eo = EigenOptions::new(want);
+            eo.ordering = eigen::Ordering::NestedDissection(std::sync::Arc::new(
+                crate::ordering::DofPoints::of_reduction(&red, &model.mesh.nodes),
+            ));
+            (eigen::solve(kr.as_ref(), mr.as_ref(), &eo)?, None)
+        }
+    };
     timings.eigen = t0.elapsed().as_secs_f64();
 
     let t0 = Instant::now();
@@ -287,6 +324,9 @@ pub fn analyse(
         classes,
         cylinder,
         timings,
+        cyclic_sectors: sym.as_ref().map(|c| c.sectors()),
+        cyclic_fallback,
+        harmonic,
     })
 }
 

@@ -4,11 +4,13 @@
 # C3D8I solids). Prints per-mode frequency differences and the time ratio.
 #
 #   crates/fem/benches/peers/calculix_tube.sh [--mesh meshes/front_tube.msh]
-#       [--fmax 12000] [--count N] [--threads 2]
+#       [--fmax 12000] [--count N] [--threads 2] [--general]
 #
 # Without --count, clonk finds all modes below --fmax (Sturm-checked) and
 # CalculiX is asked for the same number of modes up to --fmax. With
-# --count N both compute the lowest N modes; for quick runs prefer a lower
+# --count N both compute the lowest N modes; clonk solves the clamped tube
+# harmonic by harmonic when the mesh is rotationally periodic (as the
+# generated tubes are), and as one sparse problem with --general; for quick runs prefer a lower
 # --fmax (clonk's Want::First is several times slower than Want::Below).
 # Measured (standard front tube, --fmax 3000, 19 modes, 2-core machine,
 # nothing else running, 2026-12-16): max |diff| 0.42 %, ratio 3.9 wall /
@@ -26,12 +28,14 @@ mesh="$root/meshes/front_tube.msh"
 fmax=12000
 count=""
 threads=2
+general=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --mesh) mesh=$(realpath "$2"); shift 2 ;;
     --fmax) fmax="$2"; shift 2 ;;
     --count) count="$2"; shift 2 ;;
     --threads) threads="$2"; shift 2 ;;
+    --general) general=(--general); shift ;;
     *) echo "calculix_tube.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -46,7 +50,7 @@ export RAYON_NUM_THREADS="$threads" OMP_NUM_THREADS="$threads" CCX_NPROC_EQUATIO
 # bash's `time` keyword: wall, user and system seconds of the child.
 TIMEFORMAT='%R %U %S'
 if [ -n "$count" ]; then want=(--count "$count"); else want=(--fmax "$fmax"); fi
-{ time "$bin" clonk "$mesh" "${want[@]}" > "$work/clonk.txt"; } 2> "$work/clonk.time"
+{ time "$bin" clonk "$mesh" "${want[@]}" "${general[@]}" > "$work/clonk.txt"; } 2> "$work/clonk.time"
 read -r _ _ dof nmodes t_clonk _ t_eigen < <(grep '^# clonk' "$work/clonk.txt")
 read -r _ u_clonk s_clonk < "$work/clonk.time"
 c_clonk=$(echo "$u_clonk + $s_clonk" | bc -l)
@@ -63,6 +67,7 @@ awk '/E I G E N V A L U E   O U T P U T/{on=1; next}
      on && NF==5 && $1 ~ /^[0-9]+$/ {print $1, $4}' "$work/tube.dat" > "$work/ccx.txt"
 
 echo "mesh: $mesh"
+grep '^# path' "$work/clonk.txt" | sed 's/^# /clonk /'
 echo "clonk: $dof DOF, $nmodes modes, wall ${t_clonk} s (eigen solve ${t_eigen} s), CPU ${c_clonk} s"
 echo "CalculiX: $(wc -l < "$work/ccx.txt") modes, wall ${t_ccx} s, CPU ${c_ccx} s"
 grep -v '^#' "$work/clonk.txt" | join - "$work/ccx.txt" | awk -v tc="$t_clonk" -v tx="$t_ccx" \
