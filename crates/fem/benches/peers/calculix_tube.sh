@@ -8,13 +8,14 @@
 #
 # Without --count, clonk finds all modes below --fmax (Sturm-checked) and
 # CalculiX is asked for the same number of modes up to --fmax. With
-# --count N both compute the lowest N modes; clonk solves the clamped tube
+# --count N both compute the lowest N modes. clonk solves the clamped tube
 # harmonic by harmonic when the mesh is rotationally periodic (as the
-# generated tubes are), and as one sparse problem with --general; for quick runs prefer a lower
-# --fmax (clonk's Want::First is several times slower than Want::Below).
-# Measured (standard front tube, --fmax 3000, 19 modes, 2-core machine,
-# nothing else running, 2026-12-16): max |diff| 0.42 %, ratio 3.9 wall /
-# 4.0 CPU with nested dissection (1.6 wall / 3.8 CPU earlier, with AMD on
+# generated tubes are; `--general` forces the one sparse problem).
+# Measured (standard front tube, 2-core machine, 2026-12-16):
+#   --fmax 12000, 162 modes, harmonic path: mean |diff| 0.79 %, max 1.67 %
+#     (within 1 % below 7.4 kHz); ratio 309 wall / 215 CPU (ccx 1090 s).
+#   --fmax 3000, 19 modes, general path (nested dissection): max |diff|
+#     0.42 %, ratio 3.9 wall / 4.0 CPU (1.6 / 3.8 earlier, with AMD on
 # a shared machine). Times are wall
 # clock: clonk from mesh read to frequencies (the example binary, release),
 # CalculiX for the whole `ccx` run (deck read, expansion, solve). CPU
