@@ -228,13 +228,17 @@ impl Rings {
                 let u = [shape[6 * node], shape[6 * node + 1], shape[6 * node + 2]];
                 let (er, et) = self.basis[node];
                 let comp = [dot(u, er), dot(u, et), dot(u, self.frame.a)];
+                // cos nθ, sin nθ by the angle-addition recurrence (one
+                // sin_cos per node instead of one per harmonic).
+                let (s1, c1) = theta.sin_cos();
+                let (mut sn, mut cs) = (0.0f64, 1.0f64);
                 for (n, c) in coef[ri].iter_mut().enumerate() {
-                    let (sn, cs) = (n as f64 * theta).sin_cos();
                     let norm = if n == 0 { 0.5 } else { 1.0 } / std::f64::consts::PI;
                     for k in 0..3 {
                         c[k].0 += norm * w * comp[k] * cs;
                         c[k].1 -= norm * w * comp[k] * sn;
                     }
+                    (sn, cs) = (sn * c1 + cs * s1, cs * c1 - sn * s1);
                 }
             }
         }
@@ -353,20 +357,22 @@ pub fn classify_all(
             freqs: frequencies.len(),
         });
     }
+    use rayon::prelude::*;
     let rings = Rings::new(nodes, cyl)?;
-    let mut col = vec![0.0; shapes.nrows()];
-    let mut out = Vec::with_capacity(frequencies.len());
-    for (j, &f) in frequencies.iter().enumerate() {
-        for (i, c) in col.iter_mut().enumerate() {
-            *c = shapes[(i, j)];
-        }
-        out.push(ClassifiedMode {
-            index: j,
-            frequency: f,
-            class: rings.classify(&col)?,
-            partner: None,
-        });
-    }
+    // Modes are independent: classified in parallel, collected in order.
+    let mut out = frequencies
+        .par_iter()
+        .enumerate()
+        .map(|(j, &f)| {
+            let col: Vec<f64> = shapes.col(j).iter().copied().collect();
+            Ok(ClassifiedMode {
+                index: j,
+                frequency: f,
+                class: rings.classify(&col)?,
+                partner: None,
+            })
+        })
+        .collect::<Result<Vec<_>, ClassifyError>>()?;
     for i in 0..out.len() {
         if out[i].partner.is_some() || out[i].class.n == 0 {
             continue;

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clonk_fem::classify::{classify_all, ClassifiedMode, Cylinder, ModeKind};
+use clonk_fem::cyclic::Cyclic;
 use clonk_fem::eigen::{solve, EigenOptions, Want};
 use clonk_fem::{
     mesh, Assembly, Constraints, Material, Mesh, Rbe2, Reduction, ShellModel, ShellSection,
@@ -93,12 +94,14 @@ pub fn clamped_modes(name: &str, fmax: f64) -> Result<TubeModes, String> {
     let red = Reduction::new(&model.mesh.nodes, &c).map_err(|e| e.to_string())?;
     let kr = red.reduce_matrix(&k).map_err(|e| e.to_string())?;
     let mr = red.reduce_matrix(&m).map_err(|e| e.to_string())?;
-    let modes = solve(
-        kr.as_ref(),
-        mr.as_ref(),
-        &EigenOptions::new(Want::below_hz(fmax)),
-    )
-    .map_err(|e| e.to_string())?;
+    // The committed tubes are rotationally periodic: solved harmonic by
+    // harmonic (clonk_fem::cyclic, checked against the general solver in
+    // tests/cyclic.rs); any other mesh as one sparse problem.
+    let opts = EigenOptions::new(Want::below_hz(fmax));
+    let modes = match Cyclic::detect(kr.as_ref(), mr.as_ref(), red.dofs(), &model.mesh.nodes) {
+        Ok(c) => c.solve(&opts).map_err(|e| e.to_string())?.modes,
+        Err(_) => solve(kr.as_ref(), mr.as_ref(), &opts).map_err(|e| e.to_string())?,
+    };
     let freqs = modes.frequencies_hz();
     let mut shapes = Mat::zeros(model.ndof(), freqs.len());
     let mut v = vec![0.0; red.nreduced()];
