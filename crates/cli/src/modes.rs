@@ -123,14 +123,10 @@ pub fn run(a: &ModesArgs<'_>) -> anyhow::Result<Outcome> {
     h5.write(&a.out.join("modes.h5"))?;
 
     print_table(&res);
-    match (res.cyclic_sectors, &res.cyclic_fallback) {
-        (Some(n), _) => println!(
-            "rotationally periodic: {n} sectors, solved in {} harmonics (harmonic index = n)",
-            n / 2 + 1
-        ),
-        (None, Some(why)) => println!("general sparse solve ({why})"),
-        (None, None) => println!("general sparse solve (harmonic solver off)"),
-    }
+    println!(
+        "{}",
+        solver_path(res.cyclic_sectors, res.cyclic_fallback.as_deref())
+    );
     let t = &res.timings;
     println!(
         "{} modes, {} → {} DOF after RBE2 ties and clamps; time {:.2} s (mesh {:.2}, assembly {:.2}, reduction {:.2}, eigen {:.2} with {} factorisations, classification {:.2})",
@@ -322,4 +318,17 @@ fn modes_h5(
         "ux, uy, uz (kg^-1/2 m) or rx, ry, rz (kg^-1/2 rad)",
     )?;
     Ok(h)
+}
+
+/// Which eigen path ran, for `clonk modes` and `clonk reduce`: the harmonic
+/// split of a rotationally periodic system, or one sparse problem and why.
+pub(crate) fn solver_path(sectors: Option<usize>, fallback: Option<&str>) -> String {
+    match (sectors, fallback) {
+        (Some(n), _) => format!(
+            "rotationally periodic, {n} sectors: solved in {} harmonics (harmonic index = n)",
+            n / 2 + 1
+        ),
+        (None, Some(why)) => format!("general sparse solve ({why})"),
+        (None, None) => "general sparse solve (harmonic solver off)".to_string(),
+    }
 }

@@ -164,14 +164,10 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
         t0.elapsed().as_secs_f64()
     );
     let es = &stats.eigen_stats;
-    match (stats.cyclic_sectors, &stats.cyclic_fallback) {
-        (Some(n), _) => println!(
-            "  interior         rotationally periodic, {n} sectors: solved in {} harmonics",
-            n / 2 + 1
-        ),
-        (None, Some(why)) => println!("  interior         general sparse solve ({why})"),
-        (None, None) => println!("  interior         general sparse solve (cyclic solver off)"),
-    }
+    println!(
+        "  interior         {}",
+        crate::modes::solver_path(stats.cyclic_sectors, stats.cyclic_fallback.as_deref())
+    );
     println!(
         "  eigen work       {} factorisations (nnz(L) {}, {:.2e} multiply-adds each) {:.2} s, {} Lanczos runs, {} block steps, {} operator columns (solves {:.2} s)",
         es.factorizations,

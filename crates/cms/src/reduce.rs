@@ -16,7 +16,7 @@
 
 use std::time::{Duration, Instant};
 
-use clonk_fem::eigen::{self, sym_mul_into, EigenOptions, Want};
+use clonk_fem::eigen::{self, sym_mul_into, EigenOptions, SymProduct, Want};
 use clonk_fem::ordering::DofPoints;
 use clonk_fem::{Assembly, Constraints, Reduction, ShellModel};
 use faer::linalg::solvers::Solve;
@@ -283,7 +283,6 @@ pub fn reduce_with_basis(
     } else {
         (None, None)
     };
-    let cyclic_static = cyclic.as_ref().map(|c| c.static_solver());
 
     // Constraint modes: one sparse Cholesky of K_II (or one per excited
     // harmonic), nb solves.
@@ -293,18 +292,17 @@ pub fn reduce_with_basis(
             format!("{e}: the interior is not restrained by the interfaces (a mechanism)"),
         )
     };
-    let llt = match cyclic_static {
-        Some(_) => None,
-        None => Some(
+    let interior = match &cyclic {
+        Some(c) => Interior::Harmonic(c.static_solver()),
+        None => Interior::Sparse(
             k_ii.sp_cholesky(Side::Lower)
                 .map_err(|e| restraint(format!("{e:?}")))?,
         ),
     };
     let solve_ii = |f: &Mat<f64>| -> Result<Mat<f64>, CmsError> {
-        match (&cyclic_static, &llt) {
-            (Some(cs), _) => cs.solve(f.as_ref()).map_err(|e| restraint(e.to_string())),
-            (None, Some(l)) => Ok(l.solve(f)),
-            (None, None) => unreachable!("one of the two factorisations exists"),
+        match &interior {
+            Interior::Harmonic(cs) => cs.solve(f.as_ref()).map_err(|e| restraint(e.to_string())),
+            Interior::Sparse(l) => Ok(l.solve(f)),
         }
     };
     let mut phi_ic = solve_ii(&k_ib)?;
@@ -329,6 +327,13 @@ pub fn reduce_with_basis(
             residuals: Vec::new(),
             stats: Default::default(),
         }
+    } else if let Some(c) = &cyclic {
+        c.solve(&EigenOptions::new(want))
+            .map_err(|source| CmsError::Eigen {
+                component: name.to_string(),
+                source,
+            })?
+            .modes
     } else {
         // The fem solver refuses a shift that lands on an eigenvalue (which
         // the exactly degenerate pairs of an axisymmetric tube make likely);
@@ -340,43 +345,29 @@ pub fn reduce_with_basis(
             DofPoints::of_reduction(&red, &mesh.nodes).subset(&idofs),
         ));
         let mut attempt = 0;
-        if let Some(c) = &cyclic {
-            let mut eo = EigenOptions::new(want);
-            eo.ordering = eigen::Ordering::Amd;
-            match c.solve(&eo) {
-                Ok(cm) => cm.modes,
+        loop {
+            match eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &eo) {
+                Ok(m) => break m,
+                Err(eigen::EigenError::Factorization { .. }) if attempt < 4 => {
+                    attempt += 1;
+                    eo.max_basis = eo.max_basis * 7 / 8 + attempt;
+                    eo.block_size = [3, 2, 4, 5, 2][attempt];
+                    eo.initial_shift = None;
+                }
+                // "The first n" is ill-posed when modes n and n + 1 are a
+                // degenerate pair (no shift separates them): ask for one
+                // more and keep the first n (one member of the pair).
+                Err(eigen::EigenError::MissedModes { .. }) if attempt < 3 => {
+                    attempt += 1;
+                    if let Want::First(n) = eo.want {
+                        eo.want = Want::First(n + 1);
+                    }
+                }
                 Err(source) => {
                     return Err(CmsError::Eigen {
                         component: name.to_string(),
                         source,
                     })
-                }
-            }
-        } else {
-            loop {
-                match eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &eo) {
-                    Ok(m) => break m,
-                    Err(eigen::EigenError::Factorization { .. }) if attempt < 4 => {
-                        attempt += 1;
-                        eo.max_basis = eo.max_basis * 7 / 8 + attempt;
-                        eo.block_size = [3, 2, 4, 5, 2][attempt];
-                        eo.initial_shift = None;
-                    }
-                    // "The first n" is ill-posed when modes n and n + 1 are a
-                    // degenerate pair (no shift separates them): ask for one
-                    // more and keep the first n (one member of the pair).
-                    Err(eigen::EigenError::MissedModes { .. }) if attempt < 3 => {
-                        attempt += 1;
-                        if let Want::First(n) = eo.want {
-                            eo.want = Want::First(n + 1);
-                        }
-                    }
-                    Err(source) => {
-                        return Err(CmsError::Eigen {
-                            component: name.to_string(),
-                            source,
-                        })
-                    }
                 }
             }
         }
@@ -673,6 +664,13 @@ pub fn reduce_with_basis(
 /// the square of the cut-off ratio instead of its first power (the
 /// mode-acceleration argument). The factorisation of `K_II` is the one
 /// of the constraint modes, so the vectors cost `nb` solves.
+/// The factorisation of K_II for static solves: through the harmonics of a
+/// rotationally periodic interior, or one sparse Cholesky.
+enum Interior<'a> {
+    Harmonic(clonk_fem::cyclic::CyclicStatic<'a>),
+    Sparse(faer::sparse::linalg::solvers::Llt<usize, f64>),
+}
+
 /// `X = K_II⁻¹ F`, by the sparse Cholesky or through the harmonics.
 type InteriorSolve<'a> = dyn Fn(&Mat<f64>) -> Result<Mat<f64>, CmsError> + 'a;
 
@@ -684,16 +682,17 @@ fn residual_inertia_vectors(
     phi_in: &Mat<f64>,
 ) -> Result<Mat<f64>, CmsError> {
     let (ni, nb) = (phi_ic.nrows(), phi_ic.ncols());
+    let m_ii_mul = SymProduct::new(m_ii.as_ref());
     // M_II Φ_IC + M_IB (M_II symmetric, both triangles stored).
     let mut load = Mat::<f64>::zeros(ni, nb);
-    sym_mul_into(m_ii.as_ref(), phi_ic.as_ref(), load.as_mut());
+    m_ii_mul.mul_into(phi_ic.as_ref(), load.as_mut());
     load += m_ib;
     let mut x = solve_ii(&load)?;
     let mut mx = Mat::<f64>::zeros(ni, nb);
     // M_II Φ_IN and the factor of the normal modes' Gram (≈ I; solved
     // exactly for safety), formed once for the three projections below.
     let mut mphi = Mat::<f64>::zeros(ni, phi_in.ncols());
-    sym_mul_into(m_ii.as_ref(), phi_in.as_ref(), mphi.as_mut());
+    m_ii_mul.mul_into(phi_in.as_ref(), mphi.as_mut());
     let gram_llt = symmetrise(&(phi_in.transpose() * &mphi))
         .llt(Side::Lower)
         .ok();
@@ -710,7 +709,7 @@ fn residual_inertia_vectors(
     };
     project_out(&mut x);
     project_out(&mut x);
-    sym_mul_into(m_ii.as_ref(), x.as_ref(), mx.as_mut());
+    m_ii_mul.mul_into(x.as_ref(), mx.as_mut());
     let gram = symmetrise(&(x.transpose() * &mx));
     let Ok(eig) = gram.self_adjoint_eigen(Side::Lower) else {
         return Ok(Mat::zeros(ni, 0));
@@ -855,6 +854,7 @@ fn invariants(
 ) -> Invariants {
     let nfull = m.nrows();
     let nq = phi.ncols();
+    let m_mul = SymProduct::new(m.as_ref());
     // Rigid fields: translations e_a, rotations about e_a (u = e_a × x, θ = e_a).
     let mut rf = Mat::<f64>::zeros(nfull, 6);
     for (p, x) in nodes.iter().enumerate() {
@@ -870,7 +870,7 @@ fn invariants(
         }
     }
     let mut mr = Mat::<f64>::zeros(nfull, 6);
-    sym_mul_into(m.as_ref(), rf.as_ref(), mr.as_mut());
+    m_mul.mul_into(rf.as_ref(), mr.as_mut());
     let rr = rf.transpose() * &mr; // 6 × 6
     let mass = (rr[(0, 0)] + rr[(1, 1)] + rr[(2, 2)]) / 3.0;
     // tᵀ M r_b = ∫ρ e_a·(e_b × x) = ε_abc S_c
@@ -895,7 +895,7 @@ fn invariants(
         }
     }
     let mut mphi = Mat::<f64>::zeros(nfull, nq);
-    sym_mul_into(m.as_ref(), phi.as_ref(), mphi.as_mut());
+    m_mul.mul_into(phi.as_ref(), mphi.as_mut());
     let g6 = phi.transpose() * &mphi;
     let i6: Vec<f64> = (0..nq * nq).map(|t| g6[(t / nq, t % nq)]).collect();
     // C Φ: columns a·nq + j hold e_a × φ_j.
@@ -928,7 +928,7 @@ fn invariants(
     if second_order {
         // I9_jk(a, b) = (e_a × φ_j)ᵀ M (e_b × φ_k)
         let mut mc = Mat::<f64>::zeros(nfull, 3 * nq);
-        sym_mul_into(m.as_ref(), cphi.as_ref(), mc.as_mut());
+        m_mul.mul_into(cphi.as_ref(), mc.as_mut());
         let g9 = cphi.transpose() * &mc;
         let n3 = 3 * nq;
         i9 = vec![0.0; n3 * n3];

@@ -16,6 +16,8 @@
 
 use faer::MatRef;
 
+use crate::shell::{cross, dot};
+
 /// Errors of the classification.
 #[derive(Debug, thiserror::Error)]
 pub enum ClassifyError {
@@ -87,27 +89,17 @@ pub struct ClassifiedMode {
     pub partner: Option<usize>,
 }
 
-struct Frame {
-    o: [f64; 3],
-    a: [f64; 3],
-    e1: [f64; 3],
-    e2: [f64; 3],
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+/// A cylinder's frame: origin, unit axis and two unit vectors across it
+/// (e1 × e2 = a), so that θ = atan2(ρ·e2, ρ·e1) is measured about a.
+pub(crate) struct Frame {
+    pub(crate) o: [f64; 3],
+    pub(crate) a: [f64; 3],
+    pub(crate) e1: [f64; 3],
+    pub(crate) e2: [f64; 3],
 }
 
 impl Frame {
-    fn new(c: &Cylinder) -> Result<Self, ClassifyError> {
+    pub(crate) fn new(c: &Cylinder) -> Result<Self, ClassifyError> {
         let l = dot(c.axis, c.axis).sqrt();
         if l == 0.0 || !l.is_finite() {
             return Err(ClassifyError::Axis(c.axis));

@@ -37,8 +37,10 @@ use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Mat, MatRef, Side};
 use rayon::prelude::*;
 
-use crate::classify::Cylinder;
+use crate::classify::{Cylinder, Frame};
+use crate::eigen::SplitMix;
 use crate::eigen::{self, csc_matvec_into, EigenError, EigenOptions, EigenStats, Modes, Want};
+use crate::shell::{dot, sub};
 use crate::Dof;
 
 /// Why a system is not treated as cyclic (the general solver is used).
@@ -132,38 +134,6 @@ fn gcd(a: usize, b: usize) -> usize {
     }
 }
 
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn unit(a: [f64; 3]) -> [f64; 3] {
-    let n = dot(a, a).sqrt();
-    a.map(|v| v / n)
-}
-
-/// Deterministic pseudo-random numbers in (−1, 1) for the symmetry check.
-fn pseudo_random(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = s;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        })
-        .collect()
-}
-
 impl Cyclic {
     /// Find the rotational symmetry of the system `K, M` whose DOFs are
     /// `dofs` (node and component, global axes) on `nodes`.
@@ -188,23 +158,12 @@ impl Cyclic {
         }
         let points: Vec<[f64; 3]> = node_list.iter().map(|&n| nodes[n]).collect();
         let axis = crate::modal::principal_axis(&points).ok_or(NotCyclic::NoAxis)?;
-        let a = unit(axis.axis);
-        let trial = if a[0].abs() < 0.9 {
-            [1.0, 0.0, 0.0]
-        } else {
-            [0.0, 1.0, 0.0]
-        };
-        let e1 = unit(cross(a, trial));
-        let e2 = cross(a, e1);
+        let Frame { o, a, e1, e2 } = Frame::new(&axis).map_err(|_| NotCyclic::NoAxis)?;
         // Cylindrical coordinates (z, r, θ).
         let mut cyl: Vec<(f64, f64, f64, usize)> = Vec::with_capacity(points.len());
         let mut size: f64 = 0.0;
         for (p, &n) in points.iter().zip(&node_list) {
-            let rel = [
-                p[0] - axis.origin[0],
-                p[1] - axis.origin[1],
-                p[2] - axis.origin[2],
-            ];
+            let rel = sub(*p, o);
             let z = dot(rel, a);
             let (x, y) = (dot(rel, e1), dot(rel, e2));
             let r = x.hypot(y);
@@ -290,10 +249,7 @@ impl Cyclic {
             rot,
             k_terms: Vec::new(),
             m_terms: Vec::new(),
-            axis: Cylinder {
-                origin: axis.origin,
-                axis: a,
-            },
+            axis: Cylinder { origin: o, axis: a },
             mismatch: 0.0,
         };
         cyc.k_terms = cyc.terms(k);
@@ -399,7 +355,8 @@ impl Cyclic {
     /// ‖A x − A_cyclic x‖ / ‖A x‖ for a pseudo-random x.
     fn check(&self, a: SparseColMatRef<'_, usize, f64>, terms: &[Term]) -> f64 {
         let n = self.sectors;
-        let x = pseudo_random(self.ndof(), 0xC1C1_1C5E);
+        let mut rng = SplitMix(0xC1C1_1C5E);
+        let x: Vec<f64> = (0..self.ndof()).map(|_| rng.next_signed()).collect();
         let mut y = vec![0.0; self.ndof()];
         csc_matvec_into(a, &x, &mut y);
         let xl = self.to_local(&x);

@@ -1011,10 +1011,11 @@ impl Locked {
 }
 
 /// Deterministic pseudo-random numbers for start and restart vectors.
-struct SplitMix(u64);
+pub(crate) struct SplitMix(pub(crate) u64);
 
 impl SplitMix {
-    fn next_signed(&mut self) -> f64 {
+    /// Uniform in [−1, 1).
+    pub(crate) fn next_signed(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -1550,9 +1551,7 @@ impl SymBlock6 {
             });
         from_row_major(&yr, y.as_mut());
     }
-}
 
-impl SymBlock6 {
     /// Block rows `p0 …` of Y (row-major, `6 · b` values per block row).
     /// The same operations in the same order per element whatever the
     /// vector width the compiler picks, so Y does not depend on it.
@@ -1639,10 +1638,36 @@ fn simd_level() -> Simd {
 }
 
 /// Y = A X for a symmetric A with both triangles stored: the 6 × 6 block
-/// product when the dimension allows it, else [`sym_matmat_into`].
+/// product for eight or more columns when the dimension allows it, else
+/// [`sym_matmat_into`]. For several products with one matrix, build a
+/// [`SymProduct`] once.
 pub fn sym_mul_into(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, y: MatMut<'_, f64>) {
-    match SymBlock6::from_csc(a) {
-        Some(b) if x.ncols() >= 8 => b.mul_into(x, y),
-        _ => sym_matmat_into(a, x, y),
+    if x.ncols() >= 8 {
+        SymProduct::new(a).mul_into(x, y)
+    } else {
+        sym_matmat_into(a, x, y)
+    }
+}
+
+/// Products with one symmetric matrix, its block form built once.
+pub struct SymProduct<'a> {
+    a: SparseColMatRef<'a, usize, f64>,
+    blocks: Option<SymBlock6>,
+}
+
+impl<'a> SymProduct<'a> {
+    pub fn new(a: SparseColMatRef<'a, usize, f64>) -> Self {
+        Self {
+            a,
+            blocks: SymBlock6::from_csc(a),
+        }
+    }
+
+    /// Y = A X, as [`sym_mul_into`] chooses.
+    pub fn mul_into(&self, x: MatRef<'_, f64>, y: MatMut<'_, f64>) {
+        match &self.blocks {
+            Some(b) if x.ncols() >= 8 => b.mul_into(x, y),
+            _ => sym_matmat_into(self.a, x, y),
+        }
     }
 }

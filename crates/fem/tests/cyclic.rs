@@ -56,6 +56,15 @@ fn clamped_tube(around: usize, along: usize, perturb: Option<(usize, f64)>) -> T
     Tube { model, red, k, m }
 }
 
+fn detect(t: &Tube) -> Result<Cyclic, NotCyclic> {
+    Cyclic::detect(
+        t.k.as_ref(),
+        t.m.as_ref(),
+        t.red.dofs(),
+        &t.model.mesh.nodes,
+    )
+}
+
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
@@ -63,13 +72,7 @@ fn rel(a: f64, b: f64) -> f64 {
 #[test]
 fn harmonic_modes_equal_the_general_solve() {
     let t = clamped_tube(24, 30, None);
-    let cyc = Cyclic::detect(
-        t.k.as_ref(),
-        t.m.as_ref(),
-        t.red.dofs(),
-        &t.model.mesh.nodes,
-    )
-    .expect("a generated tube with clamped RBE2 rings is cyclic");
+    let cyc = detect(&t).expect("a generated tube with clamped RBE2 rings is cyclic");
     assert_eq!(cyc.sectors(), 24);
     assert_eq!(cyc.slots() * 24, t.red.nreduced());
     assert!(cyc.mismatch < 1e-12, "circulant mismatch {}", cyc.mismatch);
@@ -149,13 +152,7 @@ fn harmonic_modes_equal_the_general_solve() {
 #[test]
 fn harmonic_static_solve_equals_sparse_cholesky() {
     let t = clamped_tube(16, 12, None);
-    let cyc = Cyclic::detect(
-        t.k.as_ref(),
-        t.m.as_ref(),
-        t.red.dofs(),
-        &t.model.mesh.nodes,
-    )
-    .unwrap();
+    let cyc = detect(&t).unwrap();
     let n = t.red.nreduced();
     // Column 0: a lateral inertia load (harmonic 1 only); column 1: a
     // pseudo-random load that excites every harmonic.
@@ -198,13 +195,7 @@ fn a_broken_symmetry_falls_back() {
     // One wall node moved 10 µm outward: the nodes are no longer evenly
     // spaced on their ring (detected from the geometry).
     let t = clamped_tube(16, 8, Some((16 * 4 + 3, 1e-5)));
-    let e = Cyclic::detect(
-        t.k.as_ref(),
-        t.m.as_ref(),
-        t.red.dofs(),
-        &t.model.mesh.nodes,
-    )
-    .unwrap_err();
+    let e = detect(&t).unwrap_err();
     assert!(
         matches!(e, NotCyclic::Uneven { .. } | NotCyclic::Matrix { .. }),
         "{e}"
