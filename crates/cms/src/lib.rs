@@ -25,6 +25,7 @@
 //! multibody crate can consume it without depending on this crate.
 
 pub mod error;
+mod harmonic;
 pub mod io;
 pub mod reduce;
 pub mod ring;

@@ -25,6 +25,7 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Accum, Mat, MatRef, Par, Side};
 
 use crate::error::CmsError;
+use crate::harmonic;
 use crate::{cross, Invariants, ModeSelection, NodeShapes, SelectionRecord, Source, Superelement};
 
 /// What to reduce and how.
@@ -58,6 +59,12 @@ pub struct ReduceOptions {
     /// interior is rotationally periodic (checked on K and M; otherwise the
     /// general sparse path runs and the reason is recorded).
     pub cyclic: bool,
+    /// On the harmonic path, also compute the invariants from the
+    /// full-field modes with the sparse mass matrix (the general path's
+    /// products) and record the largest difference in
+    /// [`ReduceStats::invariant_check`]: a check, at the cost the harmonic
+    /// path avoids.
+    pub check_invariants: bool,
 }
 
 impl ReduceOptions {
@@ -73,6 +80,7 @@ impl ReduceOptions {
             second_order_invariants: true,
             residual_vectors: true,
             cyclic: true,
+            check_invariants: false,
         }
     }
 }
@@ -98,6 +106,10 @@ pub struct ReduceStats {
     pub cyclic_sectors: Option<usize>,
     /// Why the cyclic solver was not used (when it was asked for).
     pub cyclic_fallback: Option<String>,
+    /// With [`ReduceOptions::check_invariants`] on the harmonic path: the
+    /// largest difference between the harmonic and the full-field
+    /// invariants, relative to the largest entry of each invariant.
+    pub invariant_check: Option<f64>,
     /// max |Nᵀ M̂ N − I|.
     pub orthonormality_mass: f64,
     /// max |Nᵀ K̂ N − diag ω²| / max ω².
@@ -284,160 +296,254 @@ pub fn reduce_with_basis(
         (None, None)
     };
 
-    // Constraint modes: one sparse Cholesky of K_II (or one per excited
-    // harmonic), nb solves.
     let restraint = |e: String| {
         num_err(
             "factorisation of K_II",
             format!("{e}: the interior is not restrained by the interfaces (a mechanism)"),
         )
     };
-    let interior = match &cyclic {
-        Some(c) => Interior::Harmonic(c.static_solver()),
-        None => Interior::Sparse(
-            k_ii.sp_cholesky(Side::Lower)
-                .map_err(|e| restraint(format!("{e:?}")))?,
-        ),
-    };
-    let solve_ii = |f: &Mat<f64>| -> Result<Mat<f64>, CmsError> {
-        match &interior {
-            Interior::Harmonic(cs) => cs.solve(f.as_ref()).map_err(|e| restraint(e.to_string())),
-            Interior::Sparse(l) => Ok(l.solve(f)),
-        }
-    };
-    let mut phi_ic = solve_ii(&k_ib)?;
-    for v in phi_ic.col_iter_mut() {
-        for x in v.iter_mut() {
-            *x = -*x;
-        }
-    }
-    let t_cm = t0.elapsed();
-
-    // Fixed-interface normal modes.
-    let t0 = Instant::now();
     let want = match (opts.selection, nfix_count) {
         (_, Some(n)) => Want::First(n),
         (ModeSelection::MaxFrequency(f), None) => Want::below_hz(f),
         _ => unreachable!(),
     };
-    let modes = if matches!(want, Want::First(0)) {
-        eigen::Modes {
-            eigenvalues: Vec::new(),
-            vectors: Mat::zeros(ni, 0),
-            residuals: Vec::new(),
-            stats: Default::default(),
-        }
-    } else if let Some(c) = &cyclic {
-        c.solve(&EigenOptions::new(want))
-            .map_err(|source| CmsError::Eigen {
-                component: name.to_string(),
-                source,
-            })?
-            .modes
-    } else {
-        // The fem solver refuses a shift that lands on an eigenvalue (which
-        // the exactly degenerate pairs of an axisymmetric tube make likely);
-        // a different basis size moves the shifts.
-        let mut eo = EigenOptions::new(want);
-        // Nested dissection on the interior DOFs' nodes: less fill than
-        // AMD on the wrapped 2-D shell meshes.
-        eo.ordering = eigen::Ordering::NestedDissection(std::sync::Arc::new(
-            DofPoints::of_reduction(&red, &mesh.nodes).subset(&idofs),
-        ));
-        let mut attempt = 0;
-        loop {
-            match eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &eo) {
-                Ok(m) => break m,
-                Err(eigen::EigenError::Factorization { .. }) if attempt < 4 => {
-                    attempt += 1;
-                    eo.max_basis = eo.max_basis * 7 / 8 + attempt;
-                    eo.block_size = [3, 2, 4, 5, 2][attempt];
-                    eo.initial_shift = None;
-                }
-                // "The first n" is ill-posed when modes n and n + 1 are a
-                // degenerate pair (no shift separates them): ask for one
-                // more and keep the first n (one member of the pair).
-                Err(eigen::EigenError::MissedModes { .. }) if attempt < 3 => {
-                    attempt += 1;
-                    if let Want::First(n) = eo.want {
-                        eo.want = Want::First(n + 1);
-                    }
-                }
-                Err(source) => {
-                    return Err(CmsError::Eigen {
-                        component: name.to_string(),
-                        source,
-                    })
-                }
-            }
-        }
-    };
-    let mut modes = modes;
-    if let Some(n) = nfix_count {
-        if modes.eigenvalues.len() > n {
-            modes.eigenvalues.truncate(n);
-            modes.residuals.truncate(n);
-            modes.vectors = modes.vectors.subcols(0, n).to_owned();
-        }
-    }
-    let nfix = modes.eigenvalues.len();
-    if let Some(n) = nfix_count {
-        if nfix != n {
-            return Err(sel_err(format!(
-                "the eigen solver returned {nfix} of {n} modes"
-            )));
-        }
-    }
-    let t_eig = t0.elapsed();
-
-    // Residual inertia vectors (interior columns after the normal modes).
-    let t0 = Instant::now();
     let use_resid = match opts.selection {
         ModeSelection::Count(c) => opts.residual_vectors && c >= nb - 6 + nb,
         ModeSelection::MaxFrequency(_) => opts.residual_vectors,
     };
-    let resid = if use_resid {
-        let x = residual_inertia_vectors(&solve_ii, &m_ii, &m_ib, &phi_ic, &modes.vectors)?;
-        if nfix_count.is_some() && x.ncols() < nb {
-            return Err(sel_err(format!(
-                "only {} of the {nb} residual inertia vectors are independent of the fixed-interface modes; reduce without residual vectors",
-                x.ncols()
-            )));
-        }
-        x
-    } else {
-        Mat::zeros(ni, 0)
-    };
-    let naug = resid.ncols();
-    let t_cm = t_cm + t0.elapsed();
+    let (basis, m_hat, k_hat, fixed_eigenvalues, eigen_stats, naug, t_cm, t_eig, t_proj) =
+        if let Some(cyc) = &cyclic {
+            // Through the harmonics: every vector is a field (boundary values,
+            // interior harmonic coefficients), see crate::harmonic.
+            let t0 = Instant::now();
+            let st = cyc.static_solver();
+            let k_blocks = harmonic::harmonic_blocks(cyc, clonk_fem::cyclic::Operator::Stiffness);
+            let m_blocks = harmonic::harmonic_blocks(cyc, clonk_fem::cyclic::Operator::Mass);
+            let k_dual = harmonic::dual_blocks(cyc, k_ib.as_ref());
+            let m_dual = harmonic::dual_blocks(cyc, m_ib.as_ref());
+            let k_red = harmonic::Metric::new(
+                cyc,
+                &k_blocks,
+                vec![k_dual.clone()],
+                vec![vec![k_bb.clone()]],
+            );
+            let m_red =
+                harmonic::Metric::new(cyc, &m_blocks, vec![m_dual], vec![vec![m_bb.clone()]]);
+            // Constraint modes Φ_IC = −K_II⁻¹ K_IB, with boundary values I.
+            let neg: Vec<Mat<f64>> = k_dual.iter().map(|d| -d).collect();
+            let mut constraint =
+                harmonic::solve_loads(cyc, &st, nb, &neg).map_err(|e| restraint(e.to_string()))?;
+            constraint.q = Mat::identity(nb, nb);
+            let t_cm = t0.elapsed();
+            let t0 = Instant::now();
+            let (lam, coeffs, harm, stats) = if matches!(want, Want::First(0)) {
+                (
+                    Vec::new(),
+                    Vec::new(),
+                    Vec::new(),
+                    eigen::EigenStats::default(),
+                )
+            } else {
+                let cm = cyc
+                    .solve_harmonics(&EigenOptions::new(want))
+                    .map_err(|source| CmsError::Eigen {
+                        component: name.to_string(),
+                        source,
+                    })?;
+                (
+                    cm.modes.eigenvalues,
+                    cm.coefficients,
+                    cm.harmonic,
+                    cm.modes.stats,
+                )
+            };
+            let mut lam = lam;
+            let mut parts: Vec<Vec<(usize, Vec<f64>)>> = coeffs
+                .into_iter()
+                .zip(harm)
+                .map(|(z, h)| vec![(h, z)])
+                .collect();
+            if let Some(n) = nfix_count {
+                lam.truncate(n);
+                parts.truncate(n);
+                if lam.len() != n {
+                    return Err(sel_err(format!(
+                        "the eigen solver returned {} of {n} modes",
+                        lam.len()
+                    )));
+                }
+            }
+            let nfix = lam.len();
+            let normal = harmonic::Fields::from_parts(cyc, Mat::zeros(nb, nfix), parts);
+            let t_eig = t0.elapsed();
+            let t0 = Instant::now();
+            let resid = if use_resid {
+                let x = harmonic::residual_inertia_vectors(cyc, &st, &m_red, &constraint, &normal)
+                    .map_err(|e| restraint(e.to_string()))?;
+                if nfix_count.is_some() && x.ncols() < nb {
+                    return Err(sel_err(format!(
+                    "only {} of the {nb} residual inertia vectors are independent of the fixed-interface modes; reduce without residual vectors",
+                    x.ncols()
+                )));
+                }
+                x
+            } else {
+                harmonic::Fields::from_parts(cyc, Mat::zeros(nb, 0), Vec::new())
+            };
+            let naug = resid.ncols();
+            let t_cm = t_cm + t0.elapsed();
+            // Ψ (eq. 5) as fields; M̂ and K̂ (eq. 6) harmonic by harmonic.
+            let t0 = Instant::now();
+            let psi = constraint.hcat(&normal).hcat(&resid);
+            let m_hat = symmetrise(&m_red.form(&psi, 0, &psi, 0));
+            let k_hat = symmetrise(&k_red.form(&psi, 0, &psi, 0));
+            let t_proj = t0.elapsed();
+            (
+                Basis::Harmonic { psi, m_blocks },
+                m_hat,
+                k_hat,
+                lam,
+                stats,
+                naug,
+                t_cm,
+                t_eig,
+                t_proj,
+            )
+        } else {
+            // Constraint modes: one sparse Cholesky of K_II, nb solves.
+            let interior = k_ii
+                .sp_cholesky(Side::Lower)
+                .map_err(|e| restraint(format!("{e:?}")))?;
+            let solve_ii = |f: &Mat<f64>| -> Result<Mat<f64>, CmsError> { Ok(interior.solve(f)) };
+            let mut phi_ic = solve_ii(&k_ib)?;
+            for v in phi_ic.col_iter_mut() {
+                for x in v.iter_mut() {
+                    *x = -*x;
+                }
+            }
+            let t_cm = t0.elapsed();
 
-    // Ψ (eq. 5) in reduced-DOF rows, M̂ and K̂ (eq. 6).
-    let t0 = Instant::now();
+            // Fixed-interface normal modes.
+            let t0 = Instant::now();
+            let modes = if matches!(want, Want::First(0)) {
+                eigen::Modes {
+                    eigenvalues: Vec::new(),
+                    vectors: Mat::zeros(ni, 0),
+                    residuals: Vec::new(),
+                    stats: Default::default(),
+                }
+            } else {
+                // The fem solver refuses a shift that lands on an eigenvalue (which
+                // the exactly degenerate pairs of an axisymmetric tube make likely);
+                // a different basis size moves the shifts.
+                let mut eo = EigenOptions::new(want);
+                // Nested dissection on the interior DOFs' nodes: less fill than
+                // AMD on the wrapped 2-D shell meshes.
+                eo.ordering = eigen::Ordering::NestedDissection(std::sync::Arc::new(
+                    DofPoints::of_reduction(&red, &mesh.nodes).subset(&idofs),
+                ));
+                let mut attempt = 0;
+                loop {
+                    match eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &eo) {
+                        Ok(m) => break m,
+                        Err(eigen::EigenError::Factorization { .. }) if attempt < 4 => {
+                            attempt += 1;
+                            eo.max_basis = eo.max_basis * 7 / 8 + attempt;
+                            eo.block_size = [3, 2, 4, 5, 2][attempt];
+                            eo.initial_shift = None;
+                        }
+                        // "The first n" is ill-posed when modes n and n + 1 are a
+                        // degenerate pair (no shift separates them): ask for one
+                        // more and keep the first n (one member of the pair).
+                        Err(eigen::EigenError::MissedModes { .. }) if attempt < 3 => {
+                            attempt += 1;
+                            if let Want::First(n) = eo.want {
+                                eo.want = Want::First(n + 1);
+                            }
+                        }
+                        Err(source) => {
+                            return Err(CmsError::Eigen {
+                                component: name.to_string(),
+                                source,
+                            })
+                        }
+                    }
+                }
+            };
+            let mut modes = modes;
+            if let Some(n) = nfix_count {
+                if modes.eigenvalues.len() > n {
+                    modes.eigenvalues.truncate(n);
+                    modes.residuals.truncate(n);
+                    modes.vectors = modes.vectors.subcols(0, n).to_owned();
+                }
+            }
+            let nfix = modes.eigenvalues.len();
+            if let Some(n) = nfix_count {
+                if nfix != n {
+                    return Err(sel_err(format!(
+                        "the eigen solver returned {nfix} of {n} modes"
+                    )));
+                }
+            }
+            let t_eig = t0.elapsed();
+
+            // Residual inertia vectors (interior columns after the normal modes).
+            let t0 = Instant::now();
+            let resid = if use_resid {
+                let x = residual_inertia_vectors(&solve_ii, &m_ii, &m_ib, &phi_ic, &modes.vectors)?;
+                if nfix_count.is_some() && x.ncols() < nb {
+                    return Err(sel_err(format!(
+                    "only {} of the {nb} residual inertia vectors are independent of the fixed-interface modes; reduce without residual vectors",
+                    x.ncols()
+                )));
+                }
+                x
+            } else {
+                Mat::zeros(ni, 0)
+            };
+            let naug = resid.ncols();
+            let t_cm = t_cm + t0.elapsed();
+
+            // Ψ (eq. 5) in reduced-DOF rows, M̂ and K̂ (eq. 6).
+            let t0 = Instant::now();
+            let r = nb + nfix + naug;
+            let mut psi = Mat::<f64>::zeros(nr, r);
+            for (bi, &row) in bdofs.iter().enumerate() {
+                psi[(row, bi)] = 1.0;
+            }
+            for (li, &row) in idofs.iter().enumerate() {
+                for c in 0..nb {
+                    psi[(row, c)] = phi_ic[(li, c)];
+                }
+                for j in 0..nfix {
+                    psi[(row, nb + j)] = modes.vectors[(li, j)];
+                }
+                for j in 0..naug {
+                    psi[(row, nb + nfix + j)] = resid[(li, j)];
+                }
+            }
+            let mut y = Mat::<f64>::zeros(nr, r);
+            sym_mul_into(mr.as_ref(), psi.as_ref(), y.as_mut());
+            let m_hat = symmetrise(&(psi.transpose() * &y));
+            sym_mul_into(kr.as_ref(), psi.as_ref(), y.as_mut());
+            let k_hat = symmetrise(&(psi.transpose() * &y));
+            drop(y);
+            let t_proj = t0.elapsed();
+            (
+                Basis::Dense(psi),
+                m_hat,
+                k_hat,
+                modes.eigenvalues,
+                modes.stats,
+                naug,
+                t_cm,
+                t_eig,
+                t_proj,
+            )
+        };
+    let nfix = fixed_eigenvalues.len();
     let r = nb + nfix + naug;
-    let mut psi = Mat::<f64>::zeros(nr, r);
-    for (bi, &row) in bdofs.iter().enumerate() {
-        psi[(row, bi)] = 1.0;
-    }
-    for (li, &row) in idofs.iter().enumerate() {
-        for c in 0..nb {
-            psi[(row, c)] = phi_ic[(li, c)];
-        }
-        for j in 0..nfix {
-            psi[(row, nb + j)] = modes.vectors[(li, j)];
-        }
-        for j in 0..naug {
-            psi[(row, nb + nfix + j)] = resid[(li, j)];
-        }
-    }
-    let par = Par::Seq;
-    let mut y = Mat::<f64>::zeros(nr, r);
-    sym_mul_into(mr.as_ref(), psi.as_ref(), y.as_mut());
-    let m_hat = symmetrise(&(psi.transpose() * &y));
-    sym_mul_into(kr.as_ref(), psi.as_ref(), y.as_mut());
-    let k_hat = symmetrise(&(psi.transpose() * &y));
-    drop(y);
-    let _ = (&m_ib, &m_bb, &k_bb);
-    let t_proj = t0.elapsed();
 
     // Rigid-body motions in CB coordinates and the basis change G.
     let t0 = Instant::now();
@@ -550,10 +656,56 @@ pub fn reduce_with_basis(
 
     // Full-field shapes and invariants.
     let t0 = Instant::now();
-    let phi_r = &psi * &n; // nr × ne
-    drop(psi);
+    let par = Par::Seq;
     let nfull = red.nfull();
     let tm = red.transformation();
+    let (phi_r, inv, invariant_check) = match basis {
+        Basis::Dense(psi) => {
+            let phi_r = &psi * &n; // nr × ne
+            drop(psi);
+            (phi_r, None, None)
+        }
+        Basis::Harmonic { psi, m_blocks } => {
+            let cyc = cyclic
+                .as_ref()
+                .expect("harmonic basis from a cyclic interior");
+            let modes_f = psi.combine(cyc, n.as_ref());
+            let interior_full: Vec<usize> = idofs
+                .iter()
+                .map(|&r| {
+                    let d = red.dofs()[r];
+                    6 * d.node + d.component as usize
+                })
+                .collect();
+            let lay = harmonic::Layout {
+                m_full: &m,
+                t: tm,
+                bdofs: &bdofs,
+                interior_full: &interior_full,
+                nodes: &mesh.nodes,
+            };
+            let rigid_q = rigid.subrows(0, nb);
+            let inv = harmonic::invariants(
+                cyc,
+                &m_blocks,
+                &lay,
+                rigid_q,
+                &modes_f,
+                opts.second_order_invariants,
+            );
+            let vals = modes_f.interior_values(cyc, ni);
+            let mut phi_r = Mat::<f64>::zeros(nr, ne);
+            for j in 0..ne {
+                for (bi, &row) in bdofs.iter().enumerate() {
+                    phi_r[(row, j)] = modes_f.q[(bi, j)];
+                }
+                for (li, &row) in idofs.iter().enumerate() {
+                    phi_r[(row, j)] = vals[(li, j)];
+                }
+            }
+            (phi_r, Some(inv), Some(()))
+        }
+    };
     let mut phi = Mat::<f64>::zeros(nfull, ne);
     sparse_dense_matmul(
         phi.as_mut(),
@@ -563,7 +715,19 @@ pub fn reduce_with_basis(
         1.0,
         par,
     );
-    let inv = invariants(&m, &mesh.nodes, phi.as_ref(), opts.second_order_invariants);
+    drop(phi_r);
+    let (inv, invariant_check) = match (inv, invariant_check) {
+        (None, _) => (
+            invariants(&m, &mesh.nodes, phi.as_ref(), opts.second_order_invariants),
+            None,
+        ),
+        (Some(inv), _) if opts.check_invariants => {
+            let direct = invariants(&m, &mesh.nodes, phi.as_ref(), opts.second_order_invariants);
+            let d = invariant_difference(&inv, &direct);
+            (inv, Some(d))
+        }
+        (Some(inv), _) => (inv, None),
+    };
     let node_shapes = |label: &str, node: usize, rows: &dyn Fn(usize, usize) -> f64| NodeShapes {
         name: label.to_string(),
         node_id: mesh.node_ids.get(node).copied().unwrap_or(node as u64 + 1),
@@ -585,7 +749,10 @@ pub fn reduce_with_basis(
         .collect();
     let t_inv = t0.elapsed();
 
-    let fixed_hz: Vec<f64> = modes.frequencies_hz();
+    let fixed_hz: Vec<f64> = fixed_eigenvalues
+        .iter()
+        .map(|&l| l.signum() * l.abs().sqrt() / std::f64::consts::TAU)
+        .collect();
     let omega2 = lam.clone();
     let highest_hz = omega2
         .last()
@@ -630,7 +797,8 @@ pub fn reduce_with_basis(
         orthonormalisation: t_orth,
         invariants: t_inv,
         total: t_start.elapsed(),
-        eigen_stats: modes.stats.clone(),
+        eigen_stats,
+        invariant_check,
         cyclic_sectors: cyclic.as_ref().map(|c| c.sectors()),
         cyclic_fallback,
         orthonormality_mass: om,
@@ -641,11 +809,56 @@ pub fn reduce_with_basis(
         m_hat,
         k_hat,
         rigid,
-        fixed_interface_eigenvalues: modes.eigenvalues.clone(),
+        fixed_interface_eigenvalues: fixed_eigenvalues,
         n,
     };
     Ok((se, stats, cb))
 }
+
+/// The reduction basis Ψ: dense reduced-DOF columns, or fields through
+/// the harmonics (with the harmonic blocks of M for the invariants).
+enum Basis {
+    Dense(Mat<f64>),
+    Harmonic {
+        psi: harmonic::Fields,
+        m_blocks: Vec<SparseColMat<usize, f64>>,
+    },
+}
+
+/// max over the invariants of |a − b| / scale, each invariant on its own
+/// scale: the largest of its largest entry and its natural size for modes
+/// with `φᵀMφ = 1` (I3: √m; I4, I8: √m·ρ with ρ the radius of gyration;
+/// I5, I6, I9: 1; mass, first moment, inertia: m, m·ρ, m·ρ²). I3 and I4
+/// vanish for mean-axis modes, so their largest entries are round-off and
+/// only the natural size is a meaningful scale.
+fn invariant_difference(a: &Invariants, b: &Invariants) -> f64 {
+    let rel = |x: &[f64], y: &[f64], natural: f64| -> f64 {
+        let scale = y.iter().fold(natural, |m, v| m.max(v.abs()));
+        x.iter()
+            .zip(y)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs() / scale))
+    };
+    let ia: Vec<f64> = a.inertia.iter().flatten().copied().collect();
+    let ib: Vec<f64> = b.inertia.iter().flatten().copied().collect();
+    let m = b.mass;
+    let rho = (ib.iter().fold(0.0f64, |s, v| s.max(v.abs())) / m).sqrt();
+    [
+        (a.mass - m).abs() / m,
+        rel(&a.first_moment, &b.first_moment, m * rho),
+        rel(&ia, &ib, m * rho * rho),
+        rel(&a.i3, &b.i3, m.sqrt()),
+        rel(&a.i4, &b.i4, m.sqrt() * rho),
+        rel(&a.i5, &b.i5, 1.0),
+        rel(&a.i6, &b.i6, 1.0),
+        rel(&a.i8, &b.i8, m.sqrt() * rho),
+        rel(&a.i9, &b.i9, 1.0),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max)
+}
+
+/// `X = K_II⁻¹ F` by the sparse Cholesky.
+type InteriorSolve<'a> = dyn Fn(&Mat<f64>) -> Result<Mat<f64>, CmsError> + 'a;
 
 /// The residual inertia vectors of a Craig–Bampton basis.
 ///
@@ -664,16 +877,6 @@ pub fn reduce_with_basis(
 /// the square of the cut-off ratio instead of its first power (the
 /// mode-acceleration argument). The factorisation of `K_II` is the one
 /// of the constraint modes, so the vectors cost `nb` solves.
-/// The factorisation of K_II for static solves: through the harmonics of a
-/// rotationally periodic interior, or one sparse Cholesky.
-enum Interior<'a> {
-    Harmonic(clonk_fem::cyclic::CyclicStatic<'a>),
-    Sparse(faer::sparse::linalg::solvers::Llt<usize, f64>),
-}
-
-/// `X = K_II⁻¹ F`, by the sparse Cholesky or through the harmonics.
-type InteriorSolve<'a> = dyn Fn(&Mat<f64>) -> Result<Mat<f64>, CmsError> + 'a;
-
 fn residual_inertia_vectors(
     solve_ii: &InteriorSolve<'_>,
     m_ii: &SparseColMat<usize, f64>,
@@ -770,7 +973,7 @@ fn partition(
     (SparseColMat::new(sym, vals), ib, bb)
 }
 
-fn symmetrise(a: &Mat<f64>) -> Mat<f64> {
+pub(crate) fn symmetrise(a: &Mat<f64>) -> Mat<f64> {
     Mat::from_fn(a.nrows(), a.ncols(), |i, j| 0.5 * (a[(i, j)] + a[(j, i)]))
 }
 
@@ -828,7 +1031,7 @@ pub(crate) fn generalized_eigen(
 
 /// `v ↦ e_a × v` node by node on translations and rotations of a full
 /// (6 per node) field column.
-fn cross_field(a: usize, src: MatRef<'_, f64>, dst: &mut Mat<f64>, dst_col0: usize) {
+pub(crate) fn cross_field(a: usize, src: MatRef<'_, f64>, dst: &mut Mat<f64>, dst_col0: usize) {
     let nn = src.nrows() / 6;
     let (b, c) = ((a + 1) % 3, (a + 2) % 3);
     for j in 0..src.ncols() {

@@ -556,3 +556,71 @@ fn harmonic_and_general_paths_give_the_same_superelement() {
         }
     }
 }
+
+/// The invariants of the harmonic path (formed harmonic by harmonic, with
+/// the slave rings as a linear map of the masters) against their
+/// definition: the bilinear forms of the full-field modes with the full
+/// sparse mass matrix (crates/cms DESIGN.md, "Invariants as M-bilinear
+/// forms"), computed from the same modes. All nine, I9 included, and an
+/// output node on the wall so that the shapes pass through the expansion.
+/// Reference: the block-circulant decomposition is an exact change of
+/// basis (Thomas 1979), so the two must agree to round-off (1e-10 of each
+/// invariant's largest entry is asserted).
+#[test]
+fn harmonic_invariants_equal_the_full_field_products() {
+    let (model, a, b) = common::generated(0.03862, 0.589, 24, 40);
+    let wall = model
+        .mesh
+        .nodes
+        .iter()
+        .position(|p| (p[0] - 0.2945).abs() < 8e-3 && p[1] > 0.03)
+        .unwrap();
+    let mut opts = common::options("front_tube", a, b, ModeSelection::Count(91));
+    opts.outputs = vec![("mid".into(), wall)];
+    opts.check_invariants = true;
+    let (se, stats, _) = reduce_with_basis(&model, &opts).unwrap();
+    assert_eq!(stats.cyclic_sectors, Some(24));
+    let d = stats.invariant_check.expect("checked on the harmonic path");
+    eprintln!("harmonic vs full-field invariants: max relative difference {d:.2e}");
+    assert!(d < 1e-10, "invariants differ by {d:e}");
+    // The output node's shapes against the general path's for the
+    // non-degenerate modes below 6 kHz (torsion, axial: harmonic 0): equal
+    // up to sign. (Above, the bases differ: where the mode count splits a
+    // degenerate fixed-interface pair, each path keeps a different member.)
+    opts.cyclic = false;
+    opts.check_invariants = false;
+    let (sg, _, _) = reduce_with_basis(&model, &opts).unwrap();
+    let ne = se.modes();
+    let mut compared = 0;
+    for j in 0..ne {
+        let w = se.omega2[j];
+        if w.sqrt() / std::f64::consts::TAU > 6000.0 {
+            break;
+        }
+        let isolated = (j == 0 || (se.omega2[j - 1] - w).abs() > 1e-6 * w)
+            && (j + 1 == ne || (se.omega2[j + 1] - w).abs() > 1e-6 * w);
+        if !isolated {
+            continue;
+        }
+        let col = |s: &clonk_cms::Superelement| -> Vec<f64> {
+            (0..6).map(|c| s.outputs[0].shapes[c * ne + j]).collect()
+        };
+        let (x, y) = (col(&se), col(&sg));
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let sign = if x.iter().zip(&y).map(|(p, q)| p * q).sum::<f64>() < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        let err = x
+            .iter()
+            .zip(&y)
+            .fold(0.0f64, |m, (p, q)| m.max((sign * p - q).abs()));
+        assert!(
+            err <= 1e-8 * scale,
+            "mode {j}: output shape differs by {err:e} of {scale:e}"
+        );
+        compared += 1;
+    }
+    assert!(compared >= 3, "only {compared} isolated modes");
+}

@@ -33,7 +33,7 @@ use std::time::{Duration, Instant};
 
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::Llt;
-use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Mat, MatRef, Side};
 use rayon::prelude::*;
 
@@ -76,6 +76,69 @@ struct Term {
     v: f64,
 }
 
+/// The sparsity of a harmonic block and, for each entry the block
+/// builder emits (in term order: 2 per term for a real block, 8 for the
+/// real form of a complex one), its position in the value array.
+#[derive(Debug, Default)]
+struct BlockPattern {
+    dim: usize,
+    col_ptr: Vec<usize>,
+    rows: Vec<usize>,
+    pos: Vec<usize>,
+}
+
+impl BlockPattern {
+    fn new(ns: usize, terms: &[Term], real: bool) -> Self {
+        let dim = if real { ns } else { 2 * ns };
+        let mut ent: Vec<(usize, usize)> = Vec::with_capacity(terms.len() * 8);
+        for t in terms {
+            let (r, c) = (t.row as usize, t.col as usize);
+            ent.push((c, r));
+            ent.push((r, c));
+            if !real {
+                ent.push((ns + c, ns + r));
+                ent.push((ns + r, ns + c));
+                ent.push((c, ns + r));
+                ent.push((r, ns + c));
+                ent.push((ns + c, r));
+                ent.push((ns + r, c));
+            }
+        }
+        // (column, row) pairs: sorted, deduplicated, then each emitted
+        // entry's index in the sorted list.
+        let mut order: Vec<usize> = (0..ent.len()).collect();
+        order.sort_unstable_by_key(|&i| ent[i]);
+        let mut pos = vec![0; ent.len()];
+        let mut rows = Vec::new();
+        let mut col_ptr = vec![0usize; dim + 1];
+        let mut last = None;
+        for &i in &order {
+            if last != Some(ent[i]) {
+                rows.push(ent[i].1);
+                col_ptr[ent[i].0 + 1] += 1;
+                last = Some(ent[i]);
+            }
+            pos[i] = rows.len() - 1;
+        }
+        for c in 0..dim {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        Self {
+            dim,
+            col_ptr,
+            rows,
+            pos,
+        }
+    }
+}
+
+/// Which matrix of a cyclic system.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Operator {
+    Stiffness,
+    Mass,
+}
+
 /// A rotationally periodic system in its harmonic form.
 #[derive(Debug)]
 pub struct Cyclic {
@@ -87,6 +150,9 @@ pub struct Cyclic {
     rot: Vec<[[f64; 3]; 3]>,
     k_terms: Vec<Term>,
     m_terms: Vec<Term>,
+    /// Sparsity of the harmonic blocks, `[real, complex]`, of K and M.
+    k_pattern: [BlockPattern; 2],
+    m_pattern: [BlockPattern; 2],
     /// The symmetry axis.
     pub axis: Cylinder,
     /// max relative mismatch of the circulant product against K and M.
@@ -113,6 +179,10 @@ pub struct CyclicModes {
     pub blocks_time: Duration,
     /// Time of the Sturm bracket of `Want::First` over all harmonics.
     pub bracket_time: Duration,
+    /// Harmonic coefficients of each mode (in its harmonic `harmonic[j]`;
+    /// see [`Cyclic::harmonic_block`]), scaled like the full-space mode
+    /// (`Φᵀ M Φ = I`).
+    pub coefficients: Vec<Vec<f64>>,
 }
 
 fn rotation(axis: [f64; 3], phi: f64) -> [[f64; 3]; 3] {
@@ -249,6 +319,8 @@ impl Cyclic {
             rot,
             k_terms: Vec::new(),
             m_terms: Vec::new(),
+            k_pattern: Default::default(),
+            m_pattern: Default::default(),
             axis: Cylinder { origin: o, axis: a },
             mismatch: 0.0,
         };
@@ -264,6 +336,15 @@ impl Cyclic {
                 });
             }
         }
+        let ns = cyc.slots;
+        cyc.k_pattern = [
+            BlockPattern::new(ns, &cyc.k_terms, true),
+            BlockPattern::new(ns, &cyc.k_terms, false),
+        ];
+        cyc.m_pattern = [
+            BlockPattern::new(ns, &cyc.m_terms, true),
+            BlockPattern::new(ns, &cyc.m_terms, false),
+        ];
         Ok(cyc)
     }
 
@@ -374,6 +455,188 @@ impl Cyclic {
         (num / den.max(f64::MIN_POSITIVE)).sqrt()
     }
 
+    /// Number of harmonics, N/2 + 1 (h = 0 … ⌊N/2⌋).
+    pub fn harmonic_count(&self) -> usize {
+        self.sectors / 2 + 1
+    }
+
+    /// Length of a coefficient vector of harmonic h: `ns` for the real
+    /// harmonics (h = 0, N/2), `2 ns` (`[x; y]`) for the others.
+    pub fn harmonic_dim(&self, h: usize) -> usize {
+        if self.is_real(h) {
+            self.slots
+        } else {
+            2 * self.slots
+        }
+    }
+
+    /// `c_h` of `uᵀ A v = Σ_h c_h ẑ_uᵀ A_h ẑ_v`: N for the real
+    /// harmonics, N/2 for the others.
+    pub fn harmonic_weight(&self, h: usize) -> f64 {
+        let n = self.sectors as f64;
+        if self.is_real(h) {
+            n
+        } else {
+            0.5 * n
+        }
+    }
+
+    /// The real form `A_h` of harmonic h of K or M (`harmonic_dim(h)`
+    /// square, both triangles stored).
+    ///
+    /// Coefficients: a field `u` of the system is `Σ_h` of its harmonic
+    /// parts, `u_loc(s, k) = x_h(s) cos(2π h k/N) − y_h(s) sin(2π h k/N)`
+    /// in the local axes of sector k; then `uᵀ A v = Σ_h c_h ẑ_uᵀ A_h ẑ_v`
+    /// ([`Self::harmonic_weight`]) and `A u = f` holds harmonic by harmonic
+    /// as `c_h A_h ẑ_u = f̌_h` with the dual transform f̌ of
+    /// [`Self::dual`].
+    pub fn harmonic_block(&self, op: Operator, h: usize) -> SparseColMat<usize, f64> {
+        self.block(op, h)
+    }
+
+    /// Dual transform of a vector `g` of the system (a load, or `A v`):
+    /// `ǧ_h = [Σ_k g_loc(k) cos(2π h k/N); −Σ_k g_loc(k) sin(2π h k/N)]`
+    /// for every harmonic, so that `uᵀ g = Σ_h ẑ_hᵀ ǧ_h` for a field with
+    /// coefficients ẑ. The coefficients of a field from its values are
+    /// `ǧ_h / c_h`.
+    pub fn dual(&self, g: &[f64]) -> Vec<Vec<f64>> {
+        let n = self.sectors;
+        let ns = self.slots;
+        let loc = self.to_local(g);
+        // One FFT of length N per slot (forward: X_h = Σ_k x_k e^{−i2πhk/N},
+        // so Re X_h = Σ x cos and Im X_h = −Σ x sin).
+        let fft = rustfft::FftPlanner::<f64>::new().plan_fft_forward(n);
+        let mut buf: Vec<rustfft::num_complex::Complex<f64>> = loc
+            .iter()
+            .map(|&x| rustfft::num_complex::Complex::new(x, 0.0))
+            .collect();
+        fft.process(&mut buf);
+        (0..self.harmonic_count())
+            .map(|h| {
+                let real = self.is_real(h);
+                let mut v = vec![0.0; self.harmonic_dim(h)];
+                for s in 0..ns {
+                    let x = buf[s * n + h];
+                    v[s] = x.re;
+                    if !real {
+                        v[ns + s] = x.im;
+                    }
+                }
+                v
+            })
+            .collect()
+    }
+
+    /// Adds the field of harmonic h with coefficients `z` to `out`
+    /// (system DOF order).
+    pub fn expand_add(&self, h: usize, z: &[f64], out: &mut [f64]) {
+        let mut part = vec![0.0; self.ndof()];
+        self.expand(h, z, 1.0, &mut part);
+        for (o, p) in out.iter_mut().zip(&part) {
+            *o += p;
+        }
+    }
+
+    /// The harmonic parts of `e × u` (node by node, on translations and
+    /// rotations; e a constant vector in global axes) for the part of u
+    /// in harmonic h with coefficients `z`: harmonics h and h ± 1.
+    ///
+    /// In the axes of sector k, `R_kᵀ(e × R_k u_loc) = (R_kᵀ e) × u_loc`,
+    /// and with a unit axis `a`, `p ⟂ a`, `q = a × p`:
+    /// `R_kᵀ e = (e·a) a + Re(w e^{i2πk/N})`, `w = (e·p − i e·q)(p + i q)`.
+    /// With `Z = x + i y`, `u_loc(k) = Re(Z e^{i2πhk/N})`, so
+    /// `e × u` has `(e·a) a × Z` in h, `½ w × Z` in h + 1 and `½ w̄ × Z`
+    /// in h − 1 (indices folded into 0 … N/2 with conjugation).
+    pub fn cross(&self, e: [f64; 3], h: usize, z: &[f64]) -> Vec<(usize, Vec<f64>)> {
+        type C3 = [(f64, f64); 3];
+        let ns = self.slots;
+        let n = self.sectors as i64;
+        let a = self.axis.axis;
+        let trial = if a[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let p = crate::shell::cross(a, trial);
+        let pl = dot(p, p).sqrt();
+        let p = p.map(|v| v / pl);
+        let q = crate::shell::cross(a, p);
+        let alpha = dot(e, a);
+        let (beta, gamma) = (dot(e, p), dot(e, q));
+        // w = (β − iγ)(p + iq)
+        let w: C3 = [0, 1, 2].map(|i| (beta * p[i] + gamma * q[i], beta * q[i] - gamma * p[i]));
+        let wbar: C3 = w.map(|(re, im)| (re, -im));
+        let axial: C3 = [0, 1, 2].map(|i| (alpha * a[i], 0.0));
+        let ccross = |u: &C3, v: &C3| -> C3 {
+            let mul = |x: (f64, f64), y: (f64, f64)| (x.0 * y.0 - x.1 * y.1, x.0 * y.1 + x.1 * y.0);
+            let sub = |x: (f64, f64), y: (f64, f64)| (x.0 - y.0, x.1 - y.1);
+            [
+                sub(mul(u[1], v[2]), mul(u[2], v[1])),
+                sub(mul(u[2], v[0]), mul(u[0], v[2])),
+                sub(mul(u[0], v[1]), mul(u[1], v[0])),
+            ]
+        };
+        let real_in = self.is_real(h);
+        let mut out: Vec<(usize, Vec<f64>)> = Vec::new();
+        for (g, factor, vec) in [
+            (h as i64, 1.0, &axial),
+            (h as i64 + 1, 0.5, &w),
+            (h as i64 - 1, 0.5, &wbar),
+        ] {
+            if g == h as i64 && alpha == 0.0 {
+                continue;
+            }
+            if g != h as i64 && beta == 0.0 && gamma == 0.0 {
+                continue;
+            }
+            // Fold g into 0 … N/2: Re(Y e^{igφ}) = Re(Ȳ e^{−igφ}).
+            let (gf, conj) = if g < 0 {
+                (-g, true)
+            } else if g > n / 2 {
+                (n - g, true)
+            } else {
+                (g, false)
+            };
+            let gf = gf as usize;
+            let real_out = self.is_real(gf);
+            let dim = if real_out { ns } else { 2 * ns };
+            let idx = match out.iter().position(|(hh, _)| *hh == gf) {
+                Some(i) => i,
+                None => {
+                    out.push((gf, vec![0.0; dim]));
+                    out.len() - 1
+                }
+            };
+            let dst = &mut out[idx].1;
+            for s0 in (0..ns).step_by(3) {
+                let zz: C3 = [0, 1, 2].map(|i| {
+                    let x = z[s0 + i];
+                    let y = if real_in { 0.0 } else { z[ns + s0 + i] };
+                    (x, y)
+                });
+                let y = ccross(vec, &zz);
+                for i in 0..3 {
+                    let (re, im) = y[i];
+                    let im = if conj { -im } else { im };
+                    dst[s0 + i] += factor * re;
+                    if !real_out {
+                        dst[ns + s0 + i] += factor * im;
+                    }
+                }
+            }
+        }
+        out.sort_by_key(|(hh, _)| *hh);
+        out
+    }
+
+    /// Harmonic and sector of each system DOF: `(slot, sector)`.
+    pub fn slot_of(&self) -> Vec<(usize, usize)> {
+        self.where_of()
+            .into_iter()
+            .map(|(s, k)| (s as usize, k as usize))
+            .collect()
+    }
+
     /// Harmonics 0 … N/2.
     fn harmonics(&self) -> std::ops::RangeInclusive<usize> {
         0..=self.sectors / 2
@@ -385,32 +648,45 @@ impl Cyclic {
     }
 
     /// The real form of harmonic h of a circulant, symmetrised.
-    fn block(&self, terms: &[Term], h: usize) -> SparseColMat<usize, f64> {
-        let ns = self.slots;
-        let n = self.sectors as f64;
+    fn block(&self, op: Operator, h: usize) -> SparseColMat<usize, f64> {
+        let (terms, pattern) = match op {
+            Operator::Stiffness => (&self.k_terms, &self.k_pattern),
+            Operator::Mass => (&self.m_terms, &self.m_pattern),
+        };
         let real = self.is_real(h);
-        let mut trip = Vec::with_capacity(terms.len() * if real { 2 } else { 8 });
+        let pat = &pattern[usize::from(!real)];
+        let n = self.sectors;
+        let mut vals = vec![0.0; pat.rows.len()];
+        let mut t_i = 0;
         for t in terms {
-            let ang = 2.0 * PI * (h as f64) * (t.d as f64) / n;
+            // cos and sin of 2π h d / N from the reduced angle index.
+            let ang = 2.0 * PI * ((h * t.d as usize) % n) as f64 / n as f64;
             let (sn, cs) = ang.sin_cos();
-            let (r, c) = (t.row as usize, t.col as usize);
             let a = 0.5 * t.v * cs;
-            trip.push(Triplet::new(r, c, a));
-            trip.push(Triplet::new(c, r, a));
+            let per = if real { 2 } else { 8 };
+            let slot = &pat.pos[t_i..t_i + per];
+            vals[slot[0]] += a;
+            vals[slot[1]] += a;
             if !real {
                 let b = 0.5 * t.v * sn;
-                trip.push(Triplet::new(ns + r, ns + c, a));
-                trip.push(Triplet::new(ns + c, ns + r, a));
+                vals[slot[2]] += a;
+                vals[slot[3]] += a;
                 // B antisymmetric: B(r,c) = b, B(c,r) = −b; D = [[A, −B], [B, A]].
-                trip.push(Triplet::new(ns + r, c, b));
-                trip.push(Triplet::new(ns + c, r, -b));
-                trip.push(Triplet::new(r, ns + c, -b));
-                trip.push(Triplet::new(c, ns + r, b));
+                vals[slot[4]] += b;
+                vals[slot[5]] -= b;
+                vals[slot[6]] -= b;
+                vals[slot[7]] += b;
             }
+            t_i += per;
         }
-        let dim = if real { ns } else { 2 * ns };
-        SparseColMat::try_new_from_triplets(dim, dim, &trip)
-            .expect("harmonic block indices are in range")
+        let sym = SymbolicSparseColMat::new_checked(
+            pat.dim,
+            pat.dim,
+            pat.col_ptr.clone(),
+            None,
+            pat.rows.clone(),
+        );
+        SparseColMat::new(sym, vals)
     }
 
     fn pairs(&self, which: &[usize]) -> Vec<HarmonicPair> {
@@ -418,8 +694,8 @@ impl Cyclic {
             .par_iter()
             .map(|&h| HarmonicPair {
                 h,
-                k: self.block(&self.k_terms, h),
-                m: self.block(&self.m_terms, h),
+                k: self.block(Operator::Stiffness, h),
+                m: self.block(Operator::Mass, h),
             })
             .collect()
     }
@@ -452,6 +728,16 @@ impl Cyclic {
     /// per-harmonic Sturm checks of [`eigen::solve`] make the union
     /// complete.
     pub fn solve(&self, opts: &EigenOptions) -> Result<CyclicModes, EigenError> {
+        self.solve_inner(opts, true)
+    }
+
+    /// [`Self::solve`] without the full-space vectors: `modes.vectors` has
+    /// no columns and the modes are in `coefficients`.
+    pub fn solve_harmonics(&self, opts: &EigenOptions) -> Result<CyclicModes, EigenError> {
+        self.solve_inner(opts, false)
+    }
+
+    fn solve_inner(&self, opts: &EigenOptions, full: bool) -> Result<CyclicModes, EigenError> {
         let t0 = Instant::now();
         let all: Vec<usize> = self.harmonics().collect();
         let pairs = self.pairs(&all);
@@ -472,6 +758,7 @@ impl Cyclic {
                     sectors: self.sectors,
                     blocks_time,
                     bracket_time: Duration::ZERO,
+                    coefficients: Vec::new(),
                 })
             }
             Want::First(c) => self.bracket(&pairs, c.min(self.ndof()), &mut stats)?,
@@ -503,29 +790,38 @@ impl Cyclic {
             list.truncate(c);
         }
         let nd = self.ndof();
-        let mut vectors = Mat::<f64>::zeros(nd, list.len());
         let n = self.sectors as f64;
-        let cols: Vec<Vec<f64>> = list
-            .par_iter()
+        let coefficients: Vec<Vec<f64>> = list
+            .iter()
             .map(|&(_, pi, j, h)| {
-                let v = results[pi].vectors.col(j);
-                let phi: Vec<f64> = v.iter().copied().collect();
                 // ‖u‖²_M = N φᵀEφ (real harmonics), N/2 φᵀEφ (pairs).
                 let scale = if self.is_real(h) {
                     1.0 / n.sqrt()
                 } else {
                     (2.0 / n).sqrt()
                 };
-                let mut out = vec![0.0; nd];
-                self.expand(h, &phi, scale, &mut out);
-                out
+                results[pi]
+                    .vectors
+                    .col(j)
+                    .iter()
+                    .map(|&x| scale * x)
+                    .collect()
             })
             .collect();
-        for (j, c) in cols.iter().enumerate() {
-            for (i, &x) in c.iter().enumerate() {
-                vectors[(i, j)] = x;
-            }
-        }
+        let vectors = if full {
+            let cols: Vec<Vec<f64>> = list
+                .par_iter()
+                .zip(&coefficients)
+                .map(|(&(_, _, _, h), z)| {
+                    let mut out = vec![0.0; nd];
+                    self.expand(h, z, 1.0, &mut out);
+                    out
+                })
+                .collect();
+            Mat::from_fn(nd, cols.len(), |i, j| cols[j][i])
+        } else {
+            Mat::zeros(nd, 0)
+        };
         stats.time = t0.elapsed();
         if let Want::Below(_) = opts.want {
             stats.sturm_bound = bound;
@@ -544,6 +840,7 @@ impl Cyclic {
             sectors: self.sectors,
             blocks_time,
             bracket_time,
+            coefficients,
         })
     }
 
@@ -673,6 +970,41 @@ pub struct CyclicStatic<'a> {
 }
 
 impl CyclicStatic<'_> {
+    /// The Cholesky factor of harmonic h of K (made once).
+    fn factor(&self, h: usize) -> Result<std::sync::Arc<Llt<usize, f64>>, CyclicStaticError> {
+        if let Some(f) = self.factors.lock().expect("factor cache").get(&h) {
+            return Ok(f.clone());
+        }
+        let k = self.cyc.block(Operator::Stiffness, h);
+        let f = std::sync::Arc::new(k.sp_cholesky(Side::Lower).map_err(|e| CyclicStaticError {
+            harmonic: h,
+            reason: format!("{e:?}"),
+        })?);
+        self.factors
+            .lock()
+            .expect("factor cache")
+            .insert(h, f.clone());
+        Ok(f)
+    }
+
+    /// Harmonic h of `K X = F` in coefficients: `ẑ = K_h⁻¹ f̌ / c_h` for
+    /// the dual transforms `f̌` (columns of `rhs`) of the loads.
+    pub fn solve_coefficients(
+        &self,
+        h: usize,
+        rhs: MatRef<'_, f64>,
+    ) -> Result<Mat<f64>, CyclicStaticError> {
+        let f = self.factor(h)?;
+        let mut x = f.solve(rhs);
+        let w = 1.0 / self.cyc.harmonic_weight(h);
+        for c in x.col_iter_mut() {
+            for v in c.iter_mut() {
+                *v *= w;
+            }
+        }
+        Ok(x)
+    }
+
     /// Solve `K X = F` for the columns of F (system DOF order).
     pub fn solve(&self, f: MatRef<'_, f64>) -> Result<Mat<f64>, CyclicStaticError> {
         let cyc = self.cyc;
@@ -730,7 +1062,7 @@ impl CyclicStatic<'_> {
         let fresh: Vec<(usize, Factored)> = missing
             .par_iter()
             .map(|&h| {
-                let k = cyc.block(&cyc.k_terms, h);
+                let k = cyc.block(Operator::Stiffness, h);
                 (
                     h,
                     k.sp_cholesky(Side::Lower).map_err(|e| CyclicStaticError {

@@ -222,3 +222,157 @@ fn a_broken_symmetry_falls_back() {
         other => panic!("expected a matrix mismatch, got {other}"),
     }
 }
+
+/// Pseudo-random numbers in [−1, 1) (SplitMix64), so the fields below are
+/// generic.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+fn dotv(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The harmonic algebra that the Craig–Bampton reduction runs on, against
+/// its definitions in full space on a 24-sector tube (odd and even
+/// harmonics, the real ones h = 0 and N/2 included):
+/// - expansion and dual transform: `uᵀ g = Σ_h ẑ_hᵀ ǧ_h`;
+/// - the block-diagonal form of M and K: `uᵀ A v = Σ_h c_h ẑ_uᵀ A_h ẑ_v`
+///   (Thomas 1979: the harmonic blocks diagonalise a block-circulant
+///   matrix);
+/// - `e × u` node by node equals the expansion of the harmonic cross
+///   product (h → h, h ± 1) for e along the axis, across it and oblique;
+/// - static solves in coefficients equal the sparse Cholesky solution.
+///
+/// All to round-off (1e-12 relative).
+#[test]
+fn harmonic_algebra_matches_full_space() {
+    use clonk_fem::cyclic::Operator;
+    let t = clamped_tube(24, 12, None);
+    let cyc = detect(&t).unwrap();
+    let nd = t.red.nreduced();
+    let nh = cyc.harmonic_count();
+    assert_eq!(nh, 13);
+    let mut rng = Rng(7);
+    let random_field = |rng: &mut Rng| -> Vec<Vec<f64>> {
+        (0..nh)
+            .map(|h| (0..cyc.harmonic_dim(h)).map(|_| rng.next()).collect())
+            .collect()
+    };
+    let expand = |z: &[Vec<f64>]| -> Vec<f64> {
+        let mut u = vec![0.0; nd];
+        for (h, zh) in z.iter().enumerate() {
+            cyc.expand_add(h, zh, &mut u);
+        }
+        u
+    };
+    let zu = random_field(&mut rng);
+    let zv = random_field(&mut rng);
+    let (u, v) = (expand(&zu), expand(&zv));
+    // The coefficients are recovered from the values (dual / c_h).
+    let back = cyc.dual(&u);
+    for h in 0..nh {
+        let w = cyc.harmonic_weight(h);
+        for (a, b) in back[h].iter().zip(&zu[h]) {
+            assert!(
+                (a / w - b).abs() < 1e-12,
+                "h {h}: coefficient {a} / {w} vs {b}"
+            );
+        }
+    }
+    // uᵀ g for a generic g.
+    let g: Vec<f64> = (0..nd).map(|_| rng.next()).collect();
+    let gd = cyc.dual(&g);
+    let lhs = dotv(&u, &g);
+    let rhs: f64 = (0..nh).map(|h| dotv(&zu[h], &gd[h])).sum();
+    assert!(
+        (lhs - rhs).abs() < 1e-12 * lhs.abs().max(1.0),
+        "uᵀg {lhs} vs {rhs}"
+    );
+    // uᵀ A v.
+    for (op, a) in [(Operator::Stiffness, &t.k), (Operator::Mass, &t.m)] {
+        let mut av = vec![0.0; nd];
+        csc_matvec_into(a.as_ref(), &v, &mut av);
+        let full = dotv(&u, &av);
+        let mut sum = 0.0;
+        for h in 0..nh {
+            let b = cyc.harmonic_block(op, h);
+            let mut bz = vec![0.0; zv[h].len()];
+            csc_matvec_into(b.as_ref(), &zv[h], &mut bz);
+            sum += cyc.harmonic_weight(h) * dotv(&zu[h], &bz);
+        }
+        assert!(rel(sum, full) < 1e-12, "{op:?}: {sum} vs {full}");
+    }
+    // e × u, per harmonic of u.
+    let dofs = t.red.dofs();
+    let mut index = std::collections::HashMap::new();
+    for (i, d) in dofs.iter().enumerate() {
+        index.insert((d.node, d.component), i);
+    }
+    for e in [
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.3, -0.5, 0.8],
+    ] {
+        for h in [0, 1, 2, 5, 11, 12] {
+            let mut uh = vec![0.0; nd];
+            cyc.expand_add(h, &zu[h], &mut uh);
+            let mut direct = vec![0.0; nd];
+            for d in dofs {
+                if d.component % 3 != 0 {
+                    continue;
+                }
+                let vv = [0, 1, 2].map(|j| uh[index[&(d.node, d.component + j as u8)]]);
+                let x = [
+                    e[1] * vv[2] - e[2] * vv[1],
+                    e[2] * vv[0] - e[0] * vv[2],
+                    e[0] * vv[1] - e[1] * vv[0],
+                ];
+                for (j, xj) in x.iter().enumerate() {
+                    direct[index[&(d.node, d.component + j as u8)]] = *xj;
+                }
+            }
+            let mut via = vec![0.0; nd];
+            for (g, y) in cyc.cross(e, h, &zu[h]) {
+                assert!(g.abs_diff(h) <= 1 || (h == 12 && g == 11), "h {h} → {g}");
+                cyc.expand_add(g, &y, &mut via);
+            }
+            let scale = direct.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let err = direct
+                .iter()
+                .zip(&via)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(
+                err < 1e-12 * scale,
+                "e {e:?}, h {h}: |e×u − harmonic| {err:e} of {scale:e}"
+            );
+        }
+    }
+    // Static solve in coefficients.
+    let mut kinv = Mat::<f64>::zeros(nd, 1);
+    let llt = t.k.sp_cholesky(Side::Lower).unwrap();
+    for i in 0..nd {
+        kinv[(i, 0)] = g[i];
+    }
+    let x = llt.solve(&kinv);
+    let st = cyc.static_solver();
+    let mut via = vec![0.0; nd];
+    for (h, gh) in gd.iter().enumerate() {
+        let rhs = Mat::from_fn(gh.len(), 1, |i, _| gh[i]);
+        let z = st.solve_coefficients(h, rhs.as_ref()).unwrap();
+        let zz: Vec<f64> = z.col(0).iter().copied().collect();
+        cyc.expand_add(h, &zz, &mut via);
+    }
+    let scale = x.col(0).iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let err = (0..nd).fold(0.0f64, |m, i| m.max((x[(i, 0)] - via[i]).abs()));
+    assert!(err < 1e-10 * scale, "static solve {err:e} of {scale:e}");
+}
