@@ -175,14 +175,26 @@ impl Fields {
     /// Interior values (cyclic system DOF order), `ni × n`.
     pub fn interior_values(&self, cyc: &Cyclic, ni: usize) -> Mat<f64> {
         let n = self.ncols();
-        let mut cols = vec![vec![0.0; ni]; n];
+        let mut out = Mat::<f64>::zeros(ni, n);
+        let mut col = vec![0.0; ni];
+        let mut owner: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
         for (h, b) in self.harm.iter().enumerate() {
             for (c, &j) in b.cols.iter().enumerate() {
-                let z: Vec<f64> = b.z.col(c).iter().copied().collect();
-                cyc.expand_add(h, &z, &mut cols[j]);
+                owner[j].push((h, c));
             }
         }
-        Mat::from_fn(ni, n, |i, j| cols[j][i])
+        for (j, parts) in owner.iter().enumerate() {
+            col.iter_mut().for_each(|x| *x = 0.0);
+            for &(h, c) in parts {
+                let z = self.harm[h].z.col(c);
+                let z = z.try_as_col_major().expect("contiguous column").as_slice();
+                cyc.expand_add(h, z, &mut col);
+            }
+            for (i, &x) in col.iter().enumerate() {
+                out[(i, j)] = x;
+            }
+        }
+        out
     }
 }
 
@@ -262,9 +274,43 @@ impl<'a> Metric<'a> {
         }
     }
 
+    /// `c_h A_h ẑ_v` per harmonic, for several forms with the same v.
+    pub fn prepare(&self, v: &Fields) -> Vec<Mat<f64>> {
+        (0..self.blocks.len())
+            .map(|h| {
+                let bv = &v.harm[h];
+                let mut av = Mat::<f64>::zeros(bv.z.nrows(), bv.cols.len());
+                if !bv.cols.is_empty() {
+                    sparse_dense_matmul(
+                        av.as_mut(),
+                        Accum::Replace,
+                        self.blocks[h].as_ref(),
+                        bv.z.as_ref(),
+                        self.cyc.harmonic_weight(h),
+                        Par::Seq,
+                    );
+                }
+                av
+            })
+            .collect()
+    }
+
     /// `uᵀ A v` for fields u of kind `ku` and v of kind `kv`
     /// (`nu × nv`).
     pub fn form(&self, u: &Fields, ku: usize, v: &Fields, kv: usize) -> Mat<f64> {
+        let av = self.prepare(v);
+        self.form_prepared(u, ku, v, kv, &av)
+    }
+
+    /// [`Self::form`] with `av = self.prepare(v)`.
+    pub fn form_prepared(
+        &self,
+        u: &Fields,
+        ku: usize,
+        v: &Fields,
+        kv: usize,
+        av: &[Mat<f64>],
+    ) -> Mat<f64> {
         let (nu, nv) = (u.ncols(), v.ncols());
         let mut out = u.q.transpose() * &self.s[ku][kv] * &v.q;
         let qdu = &self.duals[ku];
@@ -296,20 +342,10 @@ impl<'a> Metric<'a> {
                 continue;
             }
             // c_h ẑ_uᵀ A_h ẑ_v
-            let mut av = Mat::<f64>::zeros(bv.z.nrows(), bv.cols.len());
-            sparse_dense_matmul(
-                av.as_mut(),
-                Accum::Replace,
-                self.blocks[h].as_ref(),
-                bv.z.as_ref(),
-                1.0,
-                Par::Seq,
-            );
-            let g = bu.z.transpose() * &av;
-            let w = self.cyc.harmonic_weight(h);
+            let g = bu.z.transpose() * &av[h];
             for (c, &i) in bu.cols.iter().enumerate() {
                 for (d, &j) in bv.cols.iter().enumerate() {
-                    out[(i, j)] += w * g[(c, d)];
+                    out[(i, j)] += g[(c, d)];
                 }
             }
         }
@@ -581,7 +617,8 @@ pub(crate) fn invariants(
             *v = 0.5 * (rr[(3 + a, 3 + b)] + rr[(3 + b, 3 + a)]);
         }
     }
-    let rp = metric.form(&rigid, 0, modes, 0);
+    let a_modes = metric.prepare(modes);
+    let rp = metric.form_prepared(&rigid, 0, modes, 0, &a_modes);
     let mut i3 = vec![0.0; 3 * nq];
     let mut i4 = vec![0.0; 3 * nq];
     for a in 0..3 {
@@ -590,7 +627,7 @@ pub(crate) fn invariants(
             i4[a * nq + j] = rp[(3 + a, j)];
         }
     }
-    let g6 = metric.form(modes, 0, modes, 0);
+    let g6 = metric.form_prepared(modes, 0, modes, 0, &a_modes);
     let i6: Vec<f64> = (0..nq * nq).map(|t| g6[(t / nq, t % nq)]).collect();
     let unit = |a: usize| {
         let mut e = [0.0; 3];
@@ -600,16 +637,24 @@ pub(crate) fn invariants(
     let crossed: Vec<Fields> = (0..3).map(|a| modes.cross(cyc, unit(a))).collect();
     let mut i5 = vec![0.0; 3 * nq * nq];
     for (a, ca) in crossed.iter().enumerate() {
-        let g5 = metric.form(ca, 1 + a, modes, 0);
+        let g5 = metric.form_prepared(ca, 1 + a, modes, 0, &a_modes);
         for j in 0..nq {
             for k in 0..nq {
                 i5[(3 * j + a) * nq + k] = g5[(j, k)];
             }
         }
     }
+    let a_crossed: Vec<Vec<Mat<f64>>> = if second_order {
+        crossed.iter().map(|c| metric.prepare(c)).collect()
+    } else {
+        Vec::new()
+    };
     let mut i8 = vec![0.0; 3 * nq * 3];
     for (b, cb) in crossed.iter().enumerate() {
-        let g8 = metric.form(&rigid, 0, cb, 1 + b);
+        let g8 = match a_crossed.get(b) {
+            Some(ac) => metric.form_prepared(&rigid, 0, cb, 1 + b, ac),
+            None => metric.form(&rigid, 0, cb, 1 + b),
+        };
         for j in 0..nq {
             for a in 0..3 {
                 i8[(3 * j + a) * 3 + b] = -g8[(3 + a, j)];
@@ -622,7 +667,7 @@ pub(crate) fn invariants(
         i9 = vec![0.0; n3 * n3];
         for a in 0..3 {
             for b in a..3 {
-                let g = metric.form(&crossed[a], 1 + a, &crossed[b], 1 + b);
+                let g = metric.form_prepared(&crossed[a], 1 + a, &crossed[b], 1 + b, &a_crossed[b]);
                 for j in 0..nq {
                     for k in 0..nq {
                         i9[(3 * j + a) * n3 + 3 * k + b] = g[(j, k)];

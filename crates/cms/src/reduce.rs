@@ -706,16 +706,55 @@ pub fn reduce_with_basis(
             (phi_r, Some(inv), Some(()))
         }
     };
-    let mut phi = Mat::<f64>::zeros(nfull, ne);
-    sparse_dense_matmul(
-        phi.as_mut(),
-        Accum::Replace,
-        tm.as_ref(),
-        phi_r.as_ref(),
-        1.0,
-        par,
-    );
+    // Full-field rows: all of them for the invariants of the sparse path
+    // (or the check), else only those of the interface and output nodes.
+    let full_field = inv.is_none() || opts.check_invariants;
+    let wanted: Vec<usize> = if full_field {
+        Vec::new()
+    } else {
+        opts.interfaces
+            .iter()
+            .chain(&opts.outputs)
+            .flat_map(|(_, node)| (0..6).map(move |c| 6 * node + c))
+            .collect()
+    };
+    let phi = if full_field {
+        let mut phi = Mat::<f64>::zeros(nfull, ne);
+        sparse_dense_matmul(
+            phi.as_mut(),
+            Accum::Replace,
+            tm.as_ref(),
+            phi_r.as_ref(),
+            1.0,
+            par,
+        );
+        phi
+    } else {
+        // Row d of T φ_r for the wanted d only (one pass over T).
+        let mut slot = vec![usize::MAX; nfull];
+        for (i, &d) in wanted.iter().enumerate() {
+            slot[d] = i;
+        }
+        let mut rows = Mat::<f64>::zeros(wanted.len(), ne);
+        for c in 0..tm.ncols() {
+            for (d, &v) in tm.row_idx_of_col(c).zip(tm.val_of_col(c)) {
+                if slot[d] != usize::MAX {
+                    for j in 0..ne {
+                        rows[(slot[d], j)] += v * phi_r[(c, j)];
+                    }
+                }
+            }
+        }
+        rows
+    };
     drop(phi_r);
+    let row_of = |d: usize| -> usize {
+        if full_field {
+            d
+        } else {
+            wanted.iter().position(|&w| w == d).expect("a wanted row")
+        }
+    };
     let (inv, invariant_check) = match (inv, invariant_check) {
         (None, _) => (
             invariants(&m, &mesh.nodes, phi.as_ref(), opts.second_order_invariants),
@@ -740,12 +779,12 @@ pub fn reduce_with_basis(
     let interfaces: Vec<NodeShapes> = opts
         .interfaces
         .iter()
-        .map(|(iname, node)| node_shapes(iname, *node, &|c, j| phi[(6 * node + c, j)]))
+        .map(|(iname, node)| node_shapes(iname, *node, &|c, j| phi[(row_of(6 * node + c), j)]))
         .collect();
     let outputs: Vec<NodeShapes> = opts
         .outputs
         .iter()
-        .map(|(oname, node)| node_shapes(oname, *node, &|c, j| phi[(6 * node + c, j)]))
+        .map(|(oname, node)| node_shapes(oname, *node, &|c, j| phi[(row_of(6 * node + c), j)]))
         .collect();
     let t_inv = t0.elapsed();
 

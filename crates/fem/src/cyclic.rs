@@ -530,11 +530,7 @@ impl Cyclic {
     /// Adds the field of harmonic h with coefficients `z` to `out`
     /// (system DOF order).
     pub fn expand_add(&self, h: usize, z: &[f64], out: &mut [f64]) {
-        let mut part = vec![0.0; self.ndof()];
-        self.expand(h, z, 1.0, &mut part);
-        for (o, p) in out.iter_mut().zip(&part) {
-            *o += p;
-        }
+        self.expand_scaled_add(h, z, 1.0, out);
     }
 
     /// The harmonic parts of `e × u` (node by node, on translations and
@@ -703,23 +699,39 @@ impl Cyclic {
     /// Expand a harmonic vector (`ns` or `[x; y]` of `2ns`) into the global
     /// vector `out`, scaled by `scale`.
     fn expand(&self, h: usize, phi: &[f64], scale: f64, out: &mut [f64]) {
+        out.iter_mut().for_each(|x| *x = 0.0);
+        self.expand_scaled_add(h, phi, scale, out);
+    }
+
+    /// `out += scale ·` the field of harmonic h with coefficients `phi`
+    /// (every DOF of the system is written by exactly one slot and sector).
+    fn expand_scaled_add(&self, h: usize, phi: &[f64], scale: f64, out: &mut [f64]) {
         let n = self.sectors;
         let ns = self.slots;
-        let mut loc = vec![0.0; self.ndof()];
         let real = self.is_real(h);
-        for k in 0..n {
-            let ang = 2.0 * PI * ((h * k) % n) as f64 / n as f64;
-            let (sn, cs) = ang.sin_cos();
-            for s in 0..ns {
-                loc[s * n + k] = scale
-                    * if real {
-                        phi[s] * cs
-                    } else {
-                        phi[s] * cs - phi[ns + s] * sn
-                    };
+        let trig: Vec<(f64, f64)> = (0..n)
+            .map(|k| {
+                let (sn, cs) = (2.0 * PI * ((h * k) % n) as f64 / n as f64).sin_cos();
+                (cs, sn)
+            })
+            .collect();
+        for s0 in (0..ns).step_by(3) {
+            for (k, &(cs, sn)) in trig.iter().enumerate() {
+                let l = [0, 1, 2].map(|j| {
+                    scale
+                        * if real {
+                            phi[s0 + j] * cs
+                        } else {
+                            phi[s0 + j] * cs - phi[ns + s0 + j] * sn
+                        }
+                });
+                let r = &self.rot[k];
+                for i in 0..3 {
+                    out[self.dof_of[(s0 + i) * n + k]] +=
+                        r[i][0] * l[0] + r[i][1] * l[1] + r[i][2] * l[2];
+                }
             }
         }
-        self.to_global(&loc, out);
     }
 
     /// Modes of `K u = λ M u` as `opts.want` asks, harmonic by harmonic.
@@ -744,7 +756,11 @@ impl Cyclic {
         let blocks_time = t0.elapsed();
         let mut stats = EigenStats::default();
         let t1 = Instant::now();
-        let bound = match opts.want {
+        let mut counters: Vec<eigen::SturmCounter<'_>> = pairs
+            .iter()
+            .map(|p| eigen::SturmCounter::new(p.k.as_ref(), p.m.as_ref(), &eigen::Ordering::Amd))
+            .collect::<Result<_, _>>()?;
+        let mut bound = match opts.want {
             Want::Below(b) => b,
             Want::First(0) => {
                 return Ok(CyclicModes {
@@ -761,19 +777,54 @@ impl Cyclic {
                     coefficients: Vec::new(),
                 })
             }
-            Want::First(c) => self.bracket(&pairs, c.min(self.ndof()), &mut stats)?,
+            Want::First(c) => self.bracket(&pairs, &mut counters, c.min(self.ndof()))?,
         };
+        // Each harmonic's count at the bound (a shift moved off an
+        // eigenvalue raises the bound for all): harmonics without modes
+        // below it are not solved.
+        let mut counts = vec![0usize; pairs.len()];
+        for _ in 0..4 {
+            let r: Vec<Result<(usize, f64), EigenError>> = counters
+                .par_iter_mut()
+                .map(|c| c.count_below(bound))
+                .collect();
+            let mut used = bound;
+            for (i, x) in r.into_iter().enumerate() {
+                let (c, s) = x?;
+                counts[i] = c;
+                used = used.max(s);
+            }
+            if used == bound {
+                break;
+            }
+            bound = used;
+        }
+        gather(&mut stats, &counters);
+        drop(counters);
         let bracket_time = t1.elapsed();
-        // Each harmonic: its modes below the bound.
+        // Each harmonic with modes below the bound: its modes below it.
         let sub = EigenOptions {
             want: Want::Below(bound),
             ordering: eigen::Ordering::Amd,
             initial_shift: None,
+            parallel: false,
             ..opts.clone()
         };
         let solved: Vec<Result<Modes, EigenError>> = pairs
             .par_iter()
-            .map(|p| eigen::solve(p.k.as_ref(), p.m.as_ref(), &sub))
+            .zip(counts.par_iter())
+            .map(|(p, &c)| {
+                if c == 0 {
+                    Ok(Modes {
+                        eigenvalues: Vec::new(),
+                        vectors: Mat::zeros(p.k.nrows(), 0),
+                        residuals: Vec::new(),
+                        stats: EigenStats::default(),
+                    })
+                } else {
+                    eigen::solve(p.k.as_ref(), p.m.as_ref(), &sub)
+                }
+            })
             .collect();
         let mut list: Vec<(f64, usize, usize, usize)> = Vec::new(); // λ, pair, column, h
         let mut results = Vec::with_capacity(pairs.len());
@@ -846,59 +897,69 @@ impl Cyclic {
 
     /// A bound λ with at least `want` eigenvalues of the whole system below
     /// it, and not many more: geometric bisection on the summed Sturm count.
+    /// A harmonic whose counts at the two ends of the bracket are equal has
+    /// that count anywhere between (the count is monotone), so only the
+    /// others are factorised at the midpoint.
     fn bracket(
         &self,
         pairs: &[HarmonicPair],
+        counters: &mut [eigen::SturmCounter<'_>],
         want: usize,
-        stats: &mut EigenStats,
     ) -> Result<f64, EigenError> {
-        let mut counters: Vec<eigen::SturmCounter<'_>> = pairs
-            .iter()
-            .map(|p| eigen::SturmCounter::new(p.k.as_ref(), p.m.as_ref(), &eigen::Ordering::Amd))
-            .collect::<Result<_, _>>()?;
-        let total = |sigma: f64,
-                     counters: &mut Vec<eigen::SturmCounter<'_>>|
-         -> Result<(usize, f64), EigenError> {
-            let r: Vec<Result<(usize, f64), EigenError>> = counters
+        let np = counters.len();
+        // Counts of the harmonics in `active` at σ; the others keep `known`.
+        let eval = |sigma: f64,
+                    counters: &mut [eigen::SturmCounter<'_>],
+                    active: &[bool],
+                    known: &[usize]|
+         -> Result<(Vec<usize>, f64), EigenError> {
+            let r: Vec<Option<Result<(usize, f64), EigenError>>> = counters
                 .par_iter_mut()
-                .map(|c| c.count_below(sigma))
+                .zip(active.par_iter())
+                .map(|(c, &act)| act.then(|| c.count_below(sigma)))
                 .collect();
-            let mut sum = 0;
+            let mut counts = known.to_vec();
             let mut used = sigma;
-            for x in r {
-                let (c, s) = x?;
-                sum += c;
-                used = used.max(s);
+            for (i, x) in r.into_iter().enumerate() {
+                if let Some(x) = x {
+                    let (c, s) = x?;
+                    counts[i] = c;
+                    used = used.max(s);
+                }
             }
-            Ok((sum, used))
+            Ok((counts, used))
         };
         let scale = pairs
             .iter()
             .map(|p| eigen::diag_ratio_max(p.k.as_ref(), p.m.as_ref()))
             .fold(0.0, f64::max);
         let slack = (want / 8).max(4);
+        let all = vec![true; np];
         let mut lo = 0.0f64;
+        let mut lo_counts = vec![0usize; np];
         let mut hi = 1e-6 * scale;
         // Grow until the count is reached.
         let mut grow = 0;
+        let mut hi_counts;
         loop {
-            let (c, s) = total(hi, &mut counters)?;
-            if c >= want {
+            let (c, s) = eval(hi, counters, &all, &lo_counts)?;
+            let total: usize = c.iter().sum();
+            if total >= want {
                 hi = s;
-                if c <= want + slack {
-                    gather(stats, &counters);
+                hi_counts = c;
+                if total <= want + slack {
                     return Ok(hi);
                 }
                 break;
             }
             lo = hi;
+            lo_counts = c;
             hi *= 4.0;
             grow += 1;
             if grow > 40 {
-                gather(stats, &counters);
                 return Err(EigenError::Bracket {
                     want,
-                    count: c,
+                    count: total,
                     bound: hi,
                 });
             }
@@ -906,20 +967,23 @@ impl Cyclic {
         // Bisect (geometrically once lo > 0) until want ≤ count ≤ want + slack.
         for _ in 0..60 {
             let mid = if lo > 0.0 { (lo * hi).sqrt() } else { 0.5 * hi };
-            let (c, s) = total(mid, &mut counters)?;
-            if c >= want {
+            let active: Vec<bool> = (0..np).map(|i| lo_counts[i] != hi_counts[i]).collect();
+            let (c, s) = eval(mid, counters, &active, &lo_counts)?;
+            let total: usize = c.iter().sum();
+            if total >= want {
                 hi = s;
-                if c <= want + slack {
+                hi_counts = c;
+                if total <= want + slack {
                     break;
                 }
             } else {
                 lo = mid;
+                lo_counts = c;
             }
             if hi - lo <= 1e-9 * hi {
                 break;
             }
         }
-        gather(stats, &counters);
         Ok(hi)
     }
 
@@ -1085,16 +1149,12 @@ impl CyclicStatic<'_> {
             .map(|spec| {
                 // x_loc = (1/N)[x̂_0 + (−1)^k x̂_{N/2} + 2 Σ Re(x̂_h e^{i2πhk/N})].
                 let mut total = vec![0.0; nd];
-                let mut part = vec![0.0; nd];
                 for (h, v) in spec {
                     let rhs = Mat::<f64>::from_fn(v.len(), 1, |i, _| v[i]);
                     let x = cache[h].solve(&rhs);
                     let phi: Vec<f64> = x.col(0).iter().copied().collect();
                     let w = if cyc.is_real(*h) { 1.0 / nf } else { 2.0 / nf };
-                    cyc.expand(*h, &phi, w, &mut part);
-                    for (t, p) in total.iter_mut().zip(&part) {
-                        *t += p;
-                    }
+                    cyc.expand_scaled_add(*h, &phi, w, &mut total);
                 }
                 total
             })

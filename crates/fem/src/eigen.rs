@@ -130,6 +130,12 @@ pub struct EigenOptions {
     /// Fill-reducing ordering of the factorisations: nested dissection when
     /// the DOFs' node coordinates are known, else AMD (the default).
     pub ordering: Ordering,
+    /// Factorise and solve on the rayon pool (the default). The harmonic
+    /// blocks of [`crate::cyclic`] are small and solved many at a time, in
+    /// parallel with each other: there the factorisations run sequentially
+    /// (nested splitting of their small supernodes cost more in
+    /// synchronisation than it gained).
+    pub parallel: bool,
 }
 
 impl Default for EigenOptions {
@@ -143,6 +149,7 @@ impl Default for EigenOptions {
             max_runs: 60,
             modes_per_run: 24,
             ordering: Ordering::Amd,
+            parallel: true,
         }
     }
 }
@@ -236,7 +243,10 @@ pub fn solve(
             stats,
         });
     }
-    let shifted = ShiftedMatrix::new(k, m, &opts.ordering, &mut stats)?;
+    let mut shifted = ShiftedMatrix::new(k, m, &opts.ordering, &mut stats)?;
+    if !opts.parallel {
+        shifted.par = Par::Seq;
+    }
     let scale = diag_ratio_max(k, m);
 
     solve_below(k, m, opts, shifted, scale, stats, t0)
@@ -650,6 +660,8 @@ struct ShiftedMatrix {
     k_slot: Vec<usize>,
     m_slot: Vec<usize>,
     chol: SymbolicCholesky<usize>,
+    /// Parallelism of the numeric factorisation and solves.
+    par: Par,
 }
 
 /// Parallelism of the sparse factorisation and solves: every rayon thread
@@ -662,7 +674,8 @@ fn par() -> Par {
 /// Sylvester's law of inertia as a tool: the number of eigenvalues of
 /// `K φ = λ M φ` below a shift, from the negative pivots of `K − σM = LDLᵀ`.
 /// The symbolic analysis is done once; each count is one numeric
-/// factorisation. Used to bracket "the first n" over several independent
+/// factorisation, run sequentially (counters of independent blocks run in
+/// parallel with each other). Used to bracket "the first n" over several independent
 /// blocks (the harmonics of a cyclic structure, [`crate::cyclic`]).
 pub struct SturmCounter<'a> {
     k: SparseColMatRef<'a, usize, f64>,
@@ -679,7 +692,8 @@ impl<'a> SturmCounter<'a> {
         ordering: &Ordering,
     ) -> Result<Self, EigenError> {
         let mut stats = EigenStats::default();
-        let shifted = ShiftedMatrix::new(k, m, ordering, &mut stats)?;
+        let mut shifted = ShiftedMatrix::new(k, m, ordering, &mut stats)?;
+        shifted.par = Par::Seq;
         Ok(Self {
             k,
             m,
@@ -786,6 +800,7 @@ impl ShiftedMatrix {
             k_slot,
             m_slot,
             chol,
+            par: par(),
         })
     }
 
@@ -850,7 +865,7 @@ impl ShiftedMatrix {
             let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
             let mut mem = MemBuffer::new(
                 self.chol
-                    .factorize_numeric_ldlt_scratch::<f64>(par(), Default::default()),
+                    .factorize_numeric_ldlt_scratch::<f64>(self.par, Default::default()),
             );
             stats.factorizations += 1;
             let res = self.chol.factorize_numeric_ldlt(
@@ -858,7 +873,7 @@ impl ShiftedMatrix {
                 a,
                 Side::Lower,
                 LdltRegularization::default(),
-                par(),
+                self.par,
                 MemStack::new(&mut mem),
                 Default::default(),
             );
@@ -923,8 +938,9 @@ impl ShiftedMatrix {
     fn solve_in_place(&self, f: &Factor, rhs: MatMut<'_, f64>) {
         let ncols = rhs.ncols();
         let ldlt = LdltRef::new(&self.chol, &f.l_values);
-        let mut mem = MemBuffer::new(self.chol.solve_in_place_scratch::<f64>(ncols, par()));
-        ldlt.solve_in_place_with_conj(Conj::No, rhs, par(), MemStack::new(&mut mem));
+        let p = self.par;
+        let mut mem = MemBuffer::new(self.chol.solve_in_place_scratch::<f64>(ncols, p));
+        ldlt.solve_in_place_with_conj(Conj::No, rhs, p, MemStack::new(&mut mem));
     }
 }
 
