@@ -154,9 +154,10 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
         stats.orthonormality_mass, stats.orthonormality_stiffness, stats.rigid_residual
     );
     println!(
-        "  time             {:.2} s (assembly {:.2}, constraint modes {:.2}, eigen {:.2}, projection {:.2}, invariants {:.2}); total with I/O {:.2} s",
+        "  time             {:.2} s (assembly {:.2}, partition and symmetry {:.2}, constraint modes {:.2}, eigen {:.2}, projection {:.2}, invariants {:.2}); total with I/O {:.2} s",
         stats.total.as_secs_f64(),
         stats.assembly.as_secs_f64(),
+        stats.partition.as_secs_f64(),
         stats.constraint_modes.as_secs_f64(),
         stats.eigen.as_secs_f64(),
         stats.projection.as_secs_f64(),

@@ -58,8 +58,18 @@ impl Fields {
         self.q.ncols()
     }
 
-    /// Fields from each column's harmonic parts, `(h, coefficients)`.
+    /// Fields from each column's harmonic parts, `(h, coefficients)`;
+    /// parts below [`PRUNE`] of their field's largest are dropped.
     pub fn from_parts(cyc: &Cyclic, q: Mat<f64>, parts: Vec<Vec<(usize, Vec<f64>)>>) -> Self {
+        Self::from_parts_pruned(cyc, q, parts, PRUNE)
+    }
+
+    fn from_parts_pruned(
+        cyc: &Cyclic,
+        q: Mat<f64>,
+        parts: Vec<Vec<(usize, Vec<f64>)>>,
+        prune: f64,
+    ) -> Self {
         let nh = cyc.harmonic_count();
         let mut by_h: Vec<Vec<(usize, Vec<f64>)>> = vec![Vec::new(); nh];
         for (j, col) in parts.into_iter().enumerate() {
@@ -69,7 +79,7 @@ impl Fields {
                 .fold(0.0f64, |m, x| m.max(x.abs()));
             for (h, v) in col {
                 let nrm = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-                if nrm > PRUNE * peak {
+                if nrm > prune * peak {
                     by_h[h].push((j, v));
                 }
             }
@@ -89,8 +99,22 @@ impl Fields {
         Self { q, harm }
     }
 
-    /// The fields `self · c` (`c` is `n × m`).
+    /// The fields `self · c` (`c` is `n × m`), each harmonic part kept
+    /// unless it is exactly zero (for intermediate bases, where a later
+    /// ill-conditioned combination could magnify a dropped part).
+    pub fn combine_exact(&self, cyc: &Cyclic, c: MatRef<'_, f64>) -> Self {
+        self.combine_with(cyc, c, 0.0)
+    }
+
+    /// The fields `self · c` (`c` is `n × m`), with the round-off parts of
+    /// other harmonics (below [`PRUNE`] of each field's largest) dropped:
+    /// for the final modes, each of which lives in one harmonic (or in
+    /// harmonics 0 and 1 together with the boundary).
     pub fn combine(&self, cyc: &Cyclic, c: MatRef<'_, f64>) -> Self {
+        self.combine_with(cyc, c, PRUNE)
+    }
+
+    fn combine_with(&self, cyc: &Cyclic, c: MatRef<'_, f64>, prune: f64) -> Self {
         let m = c.ncols();
         let q = &self.q * c;
         let mut parts: Vec<Vec<(usize, Vec<f64>)>> = vec![Vec::new(); m];
@@ -104,7 +128,7 @@ impl Fields {
                 part.push((h, z.col(j).iter().copied().collect()));
             }
         }
-        Self::from_parts(cyc, q, parts)
+        Self::from_parts_pruned(cyc, q, parts, prune)
     }
 
     /// The columns of `self` followed by those of `other`.
@@ -430,13 +454,19 @@ pub(crate) fn residual_inertia_vectors(
     m_red: &Metric<'_>,
     constraint: &Fields,
     normal: &Fields,
-) -> Result<Fields, clonk_fem::cyclic::CyclicStaticError> {
+) -> Result<Fields, String> {
     let nb = constraint.q.nrows();
     // M_r Ψ_C restricted to the interior = M_II Φ_IC + M_IB.
     let loads = m_red.apply(constraint, 0);
-    let mut x = solve_loads(cyc, st, nb, &loads)?;
+    let mut x = solve_loads(cyc, st, nb, &loads).map_err(|e| e.to_string())?;
     let gram_llt = if normal.ncols() > 0 {
-        m_red.form(normal, 0, normal, 0).llt(Side::Lower).ok()
+        Some(
+            crate::reduce::symmetrise(&m_red.form(normal, 0, normal, 0))
+                .llt(Side::Lower)
+                .map_err(|e| {
+                    format!("the Gram matrix of the fixed-interface modes is not positive definite ({e:?})")
+                })?,
+        )
     } else {
         None
     };
@@ -460,15 +490,15 @@ pub(crate) fn residual_inertia_vectors(
                 0.0
             }
         });
-        normal.hcat(x).combine(cyc, comb.as_ref())
+        normal.hcat(x).combine_exact(cyc, comb.as_ref())
     };
     x = project_out(&x);
     x = project_out(&x);
     let gram = crate::reduce::symmetrise(&m_red.form(&x, 0, &x, 0));
     let nx = x.ncols();
-    let Ok(eig) = gram.self_adjoint_eigen(Side::Lower) else {
-        return Ok(Fields::from_parts(cyc, Mat::zeros(nb, 0), Vec::new()));
-    };
+    let eig = gram.self_adjoint_eigen(Side::Lower).map_err(|e| {
+        format!("eigen decomposition of the residual vectors' Gram matrix failed ({e:?})")
+    })?;
     let vals: Vec<f64> = (0..nx).map(|i| eig.S()[i]).collect();
     let vmax = vals.iter().copied().fold(0.0f64, f64::max);
     let keep: Vec<usize> = (0..nx)
@@ -478,7 +508,7 @@ pub(crate) fn residual_inertia_vectors(
     let t = Mat::from_fn(nx, keep.len(), |i, j| {
         u[(i, keep[j])] / vals[keep[j]].sqrt()
     });
-    let out = x.combine(cyc, t.as_ref());
+    let out = x.combine_exact(cyc, t.as_ref());
     Ok(project_out(&out))
 }
 

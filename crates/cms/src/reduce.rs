@@ -89,6 +89,8 @@ impl ReduceOptions {
 #[derive(Clone, Debug, Default)]
 pub struct ReduceStats {
     pub assembly: Duration,
+    /// Partition into boundary and interior, and the symmetry check.
+    pub partition: Duration,
     /// Sparse Cholesky of K_II and the constraint-mode solves.
     pub constraint_modes: Duration,
     /// Fixed-interface eigen solve.
@@ -281,20 +283,29 @@ pub fn reduce_with_basis(
         }
     }
     let ni = idofs.len();
+    let t0 = Instant::now();
     let (k_ii, k_ib, k_bb) = partition(&kr, &idofs, &local, &is_b, nb);
     let (m_ii, m_ib, m_bb) = partition(&mr, &idofs, &local, &is_b, nb);
 
     // The interior in harmonics, when it is rotationally periodic.
-    let t0 = Instant::now();
     let (cyclic, cyclic_fallback) = if opts.cyclic {
         let dofs: Vec<clonk_fem::Dof> = idofs.iter().map(|&r| red.dofs()[r]).collect();
-        match clonk_fem::cyclic::Cyclic::detect(k_ii.as_ref(), m_ii.as_ref(), &dofs, &mesh.nodes) {
-            Ok(c) => (Some(c), None),
-            Err(e) => (None, Some(e.to_string())),
+        match harmonic_layout(&red, &idofs) {
+            Err(reason) => (None, Some(reason)),
+            Ok(()) => match clonk_fem::cyclic::Cyclic::detect(
+                k_ii.as_ref(),
+                m_ii.as_ref(),
+                &dofs,
+                &mesh.nodes,
+            ) {
+                Ok(c) => (Some(c), None),
+                Err(e) => (None, Some(e.to_string())),
+            },
         }
     } else {
         (None, None)
     };
+    let t_part = t0.elapsed();
 
     let restraint = |e: String| {
         num_err(
@@ -659,11 +670,11 @@ pub fn reduce_with_basis(
     let par = Par::Seq;
     let nfull = red.nfull();
     let tm = red.transformation();
-    let (phi_r, inv, invariant_check) = match basis {
+    let (phi_r, inv) = match basis {
         Basis::Dense(psi) => {
             let phi_r = &psi * &n; // nr × ne
             drop(psi);
-            (phi_r, None, None)
+            (phi_r, None)
         }
         Basis::Harmonic { psi, m_blocks } => {
             let cyc = cyclic
@@ -703,21 +714,25 @@ pub fn reduce_with_basis(
                     phi_r[(row, j)] = vals[(li, j)];
                 }
             }
-            (phi_r, Some(inv), Some(()))
+            (phi_r, Some(inv))
         }
     };
     // Full-field rows: all of them for the invariants of the sparse path
     // (or the check), else only those of the interface and output nodes.
     let full_field = inv.is_none() || opts.check_invariants;
-    let wanted: Vec<usize> = if full_field {
-        Vec::new()
-    } else {
-        opts.interfaces
-            .iter()
-            .chain(&opts.outputs)
-            .flat_map(|(_, node)| (0..6).map(move |c| 6 * node + c))
-            .collect()
-    };
+    let mut slot = vec![usize::MAX; if full_field { 0 } else { nfull }];
+    let mut wanted: Vec<usize> = Vec::new();
+    if !full_field {
+        for (_, node) in opts.interfaces.iter().chain(&opts.outputs) {
+            for c in 0..6 {
+                let d = 6 * node + c;
+                if slot[d] == usize::MAX {
+                    slot[d] = wanted.len();
+                    wanted.push(d);
+                }
+            }
+        }
+    }
     let phi = if full_field {
         let mut phi = Mat::<f64>::zeros(nfull, ne);
         sparse_dense_matmul(
@@ -731,10 +746,6 @@ pub fn reduce_with_basis(
         phi
     } else {
         // Row d of T φ_r for the wanted d only (one pass over T).
-        let mut slot = vec![usize::MAX; nfull];
-        for (i, &d) in wanted.iter().enumerate() {
-            slot[d] = i;
-        }
         let mut rows = Mat::<f64>::zeros(wanted.len(), ne);
         for c in 0..tm.ncols() {
             for (d, &v) in tm.row_idx_of_col(c).zip(tm.val_of_col(c)) {
@@ -752,20 +763,20 @@ pub fn reduce_with_basis(
         if full_field {
             d
         } else {
-            wanted.iter().position(|&w| w == d).expect("a wanted row")
+            slot[d]
         }
     };
-    let (inv, invariant_check) = match (inv, invariant_check) {
-        (None, _) => (
+    let (inv, invariant_check) = match inv {
+        None => (
             invariants(&m, &mesh.nodes, phi.as_ref(), opts.second_order_invariants),
             None,
         ),
-        (Some(inv), _) if opts.check_invariants => {
+        Some(inv) if opts.check_invariants => {
             let direct = invariants(&m, &mesh.nodes, phi.as_ref(), opts.second_order_invariants);
             let d = invariant_difference(&inv, &direct);
             (inv, Some(d))
         }
-        (Some(inv), _) => (inv, None),
+        Some(inv) => (inv, None),
     };
     let node_shapes = |label: &str, node: usize, rows: &dyn Fn(usize, usize) -> f64| NodeShapes {
         name: label.to_string(),
@@ -830,6 +841,7 @@ pub fn reduce_with_basis(
     };
     let stats = ReduceStats {
         assembly: t_asm,
+        partition: t_part,
         constraint_modes: t_cm,
         eigen: t_eig,
         projection: t_proj,
@@ -852,6 +864,40 @@ pub fn reduce_with_basis(
         n,
     };
     Ok((se, stats, cb))
+}
+
+/// Whether the DOF layout allows the harmonic invariants: every full DOF
+/// is free or tied (none fixed), and every interior DOF is a plain DOF of
+/// one node (its column of T a unit vector), so that a field's full-space
+/// form is its interior values plus the RBE2 image of the masters.
+fn harmonic_layout(red: &Reduction, idofs: &[usize]) -> Result<(), String> {
+    let t = red.transformation();
+    let mut covered = vec![false; red.nfull()];
+    for c in 0..t.ncols() {
+        for r in t.row_idx_of_col(c) {
+            covered[r] = true;
+        }
+    }
+    if let Some(d) = covered.iter().position(|&c| !c) {
+        return Err(format!(
+            "node {} component {} is fixed: the harmonic invariants need every DOF free or tied",
+            d / 6,
+            crate::COMPONENTS[d % 6]
+        ));
+    }
+    for &r in idofs {
+        let d = red.dofs()[r];
+        let rows = t.row_idx_of_col_raw(r);
+        let vals = t.val_of_col(r);
+        if rows.len() != 1 || rows[0] != 6 * d.node + d.component as usize || vals[0] != 1.0 {
+            return Err(format!(
+                "interior DOF of node {} component {} drives other DOFs (a tie master off the interfaces)",
+                d.node,
+                crate::COMPONENTS[d.component as usize]
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The reduction basis Ψ: dense reduced-DOF columns, or fields through

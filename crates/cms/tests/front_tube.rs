@@ -575,14 +575,50 @@ fn harmonic_invariants_equal_the_full_field_products() {
         .iter()
         .position(|p| (p[0] - 0.2945).abs() < 8e-3 && p[1] > 0.03)
         .unwrap();
+    // An RBE2 ring slave, and an interface master listed again as an
+    // output: both paths to the node shapes must handle them.
+    let slave = model
+        .mesh
+        .nodes
+        .iter()
+        .position(|p| p[0].abs() < 1e-9 && p[1].hypot(p[2]) > 0.03)
+        .unwrap();
     let mut opts = common::options("front_tube", a, b, ModeSelection::Count(91));
-    opts.outputs = vec![("mid".into(), wall)];
+    opts.outputs = vec![
+        ("mid".into(), wall),
+        ("ring".into(), slave),
+        ("end_a again".into(), a),
+    ];
     opts.check_invariants = true;
     let (se, stats, _) = reduce_with_basis(&model, &opts).unwrap();
     assert_eq!(stats.cyclic_sectors, Some(24));
     let d = stats.invariant_check.expect("checked on the harmonic path");
     eprintln!("harmonic vs full-field invariants: max relative difference {d:.2e}");
     assert!(d < 1e-10, "invariants differ by {d:e}");
+    // Without the check only the wanted rows of the full field are formed.
+    opts.check_invariants = false;
+    let (fast, _, _) = reduce_with_basis(&model, &opts).unwrap();
+    let pairs = se
+        .interfaces
+        .iter()
+        .zip(&fast.interfaces)
+        .chain(se.outputs.iter().zip(&fast.outputs));
+    for (x, y) in pairs {
+        let scale = x.shapes.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(scale > 0.0, "{}: no motion", x.name);
+        let err = x
+            .shapes
+            .iter()
+            .zip(&y.shapes)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(
+            err <= 1e-12 * scale,
+            "{}: rows differ by {err:e} of {scale:e}",
+            x.name
+        );
+    }
+    // The repeated master gives the interface's shapes.
+    assert_eq!(fast.outputs[2].shapes, fast.interfaces[0].shapes);
     // The output node's shapes against the general path's for the
     // non-degenerate modes below 6 kHz (torsion, axial: harmonic 0): equal
     // up to sign. (Above, the bases differ: where the mode count splits a

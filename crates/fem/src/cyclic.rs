@@ -633,6 +633,15 @@ impl Cyclic {
             .collect()
     }
 
+    /// `e` as the error of harmonic h.
+    fn in_harmonic(&self, h: usize, e: EigenError) -> EigenError {
+        EigenError::Harmonic {
+            harmonic: h,
+            sectors: self.sectors,
+            source: Box::new(e),
+        }
+    }
+
     /// Harmonics 0 … N/2.
     fn harmonics(&self) -> std::ops::RangeInclusive<usize> {
         0..=self.sectors / 2
@@ -783,6 +792,7 @@ impl Cyclic {
         // eigenvalue raises the bound for all): harmonics without modes
         // below it are not solved.
         let mut counts = vec![0usize; pairs.len()];
+        let mut settled = false;
         for _ in 0..4 {
             let r: Vec<Result<(usize, f64), EigenError>> = counters
                 .par_iter_mut()
@@ -790,19 +800,33 @@ impl Cyclic {
                 .collect();
             let mut used = bound;
             for (i, x) in r.into_iter().enumerate() {
-                let (c, s) = x?;
+                let (c, s) = x.map_err(|e| self.in_harmonic(pairs[i].h, e))?;
                 counts[i] = c;
                 used = used.max(s);
             }
             if used == bound {
+                settled = true;
                 break;
             }
             bound = used;
         }
         gather(&mut stats, &counters);
         drop(counters);
+        if let Want::First(c) = opts.want {
+            let total: usize = counts.iter().sum();
+            if settled && total < c.min(self.ndof()) {
+                return Err(EigenError::Bracket {
+                    want: c,
+                    count: total,
+                    bound,
+                });
+            }
+        }
         let bracket_time = t1.elapsed();
-        // Each harmonic with modes below the bound: its modes below it.
+        // Each harmonic with modes below the bound (all of them if the
+        // counts did not settle at one point): its modes below it. The
+        // sub-solve factorises exactly as the counter did (AMD, sequential),
+        // so its own Sturm count at the bound agrees.
         let sub = EigenOptions {
             want: Want::Below(bound),
             ordering: eigen::Ordering::Amd,
@@ -814,15 +838,28 @@ impl Cyclic {
             .par_iter()
             .zip(counts.par_iter())
             .map(|(p, &c)| {
-                if c == 0 {
-                    Ok(Modes {
+                if c == 0 && settled {
+                    return Ok(Modes {
                         eigenvalues: Vec::new(),
                         vectors: Mat::zeros(p.k.nrows(), 0),
                         residuals: Vec::new(),
                         stats: EigenStats::default(),
-                    })
-                } else {
-                    eigen::solve(p.k.as_ref(), p.m.as_ref(), &sub)
+                    });
+                }
+                // A shift that lands on an eigenvalue (the real form makes
+                // every eigenvalue of 0 < h < N/2 double) is refused by the
+                // solver; another block size moves the shifts.
+                let mut o = sub.clone();
+                let mut attempt = 0;
+                loop {
+                    match eigen::solve(p.k.as_ref(), p.m.as_ref(), &o) {
+                        Err(EigenError::Factorization { .. }) if attempt < 3 => {
+                            attempt += 1;
+                            o.block_size = [3, 2, 4, 5][attempt];
+                            o.max_basis = o.max_basis * 7 / 8 + attempt;
+                        }
+                        r => return r.map_err(|e| self.in_harmonic(p.h, e)),
+                    }
                 }
             })
             .collect();
@@ -837,8 +874,10 @@ impl Cyclic {
             results.push(md);
         }
         list.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.3.cmp(&b.3)).then(a.2.cmp(&b.2)));
-        if let Want::First(c) = opts.want {
-            list.truncate(c);
+        match opts.want {
+            Want::First(c) => list.truncate(c),
+            // The bound may have moved up off an eigenvalue: what was asked.
+            Want::Below(b) => list.retain(|l| l.0 < b),
         }
         let nd = self.ndof();
         let n = self.sectors as f64;
@@ -908,26 +947,43 @@ impl Cyclic {
     ) -> Result<f64, EigenError> {
         let np = counters.len();
         // Counts of the harmonics in `active` at σ; the others keep `known`.
+        // A shift moved off an eigenvalue (count_below may raise σ by up to
+        // 1e-4 relative) makes the counts refer to different points: then
+        // every harmonic is counted again at the highest point used, so
+        // the returned counts all hold at the returned point.
         let eval = |sigma: f64,
                     counters: &mut [eigen::SturmCounter<'_>],
                     active: &[bool],
                     known: &[usize]|
          -> Result<(Vec<usize>, f64), EigenError> {
-            let r: Vec<Option<Result<(usize, f64), EigenError>>> = counters
-                .par_iter_mut()
-                .zip(active.par_iter())
-                .map(|(c, &act)| act.then(|| c.count_below(sigma)))
-                .collect();
-            let mut counts = known.to_vec();
-            let mut used = sigma;
-            for (i, x) in r.into_iter().enumerate() {
-                if let Some(x) = x {
-                    let (c, s) = x?;
-                    counts[i] = c;
-                    used = used.max(s);
+            let mut sigma = sigma;
+            let mut active = active.to_vec();
+            for _ in 0..4 {
+                let r: Vec<Option<Result<(usize, f64), EigenError>>> = counters
+                    .par_iter_mut()
+                    .zip(active.par_iter())
+                    .map(|(c, &act)| act.then(|| c.count_below(sigma)))
+                    .collect();
+                let mut counts = known.to_vec();
+                let mut used = sigma;
+                for (i, x) in r.into_iter().enumerate() {
+                    if let Some(x) = x {
+                        let (c, s) = x.map_err(|e| self.in_harmonic(pairs[i].h, e))?;
+                        counts[i] = c;
+                        used = used.max(s);
+                    }
                 }
+                if used == sigma {
+                    return Ok((counts, used));
+                }
+                sigma = used;
+                active = vec![true; np];
             }
-            Ok((counts, used))
+            Err(EigenError::Bracket {
+                want,
+                count: 0,
+                bound: sigma,
+            })
         };
         let scale = pairs
             .iter()
@@ -1023,9 +1079,6 @@ pub struct CyclicStaticError {
     pub reason: String,
 }
 
-/// A harmonic's Cholesky factor, or why it failed.
-type Factored = Result<Llt<usize, f64>, CyclicStaticError>;
-
 /// Static solves `K x = f` through the harmonics; each harmonic that a
 /// right-hand side excites is factorised once (Cholesky) when first needed.
 pub struct CyclicStatic<'a> {
@@ -1069,96 +1122,33 @@ impl CyclicStatic<'_> {
         Ok(x)
     }
 
-    /// Solve `K X = F` for the columns of F (system DOF order).
+    /// Solve `K X = F` for the columns of F (system DOF order): the dual
+    /// transform of each column, [`Self::solve_coefficients`] in the
+    /// harmonics it excites (above 1e-14 of its largest part), expansion.
     pub fn solve(&self, f: MatRef<'_, f64>) -> Result<Mat<f64>, CyclicStaticError> {
         let cyc = self.cyc;
-        let n = cyc.sectors;
-        let ns = cyc.slots;
-        let nf = n as f64;
-        let hs: Vec<usize> = cyc.harmonics().collect();
-        // Forward transform of each column: x̂_h = Σ_k x_loc(k) e^{−i 2π h k / N}.
-        let spectra: Vec<Vec<(usize, Vec<f64>)>> = (0..f.ncols())
+        let nd = cyc.ndof();
+        let cols: Vec<Result<Vec<f64>, CyclicStaticError>> = (0..f.ncols())
             .into_par_iter()
             .map(|j| {
                 let col: Vec<f64> = f.col(j).iter().copied().collect();
-                let loc = cyc.to_local(&col);
-                let mut out = Vec::new();
-                let mut peak = 0.0f64;
-                let mut all = Vec::with_capacity(hs.len());
-                for &h in &hs {
-                    let real = cyc.is_real(h);
-                    let mut v = vec![0.0; if real { ns } else { 2 * ns }];
-                    for k in 0..n {
-                        let ang = 2.0 * PI * ((h * k) % n) as f64 / nf;
-                        let (sn, cs) = ang.sin_cos();
-                        for s in 0..ns {
-                            let x = loc[s * n + k];
-                            v[s] += x * cs;
-                            if !real {
-                                v[ns + s] -= x * sn;
-                            }
-                        }
-                    }
+                let spec = cyc.dual(&col);
+                let peak = spec.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+                let mut out = vec![0.0; nd];
+                for (h, v) in spec.iter().enumerate() {
                     let nrm = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-                    peak = peak.max(nrm);
-                    all.push((h, v, nrm));
-                }
-                for (h, v, nrm) in all {
-                    if nrm > 1e-14 * peak {
-                        out.push((h, v));
+                    if nrm <= 1e-14 * peak || peak == 0.0 {
+                        continue;
                     }
+                    let rhs = Mat::from_fn(v.len(), 1, |i, _| v[i]);
+                    let z = self.solve_coefficients(h, rhs.as_ref())?;
+                    let z: Vec<f64> = z.col(0).iter().copied().collect();
+                    cyc.expand_add(h, &z, &mut out);
                 }
-                out
+                Ok(out)
             })
             .collect();
-        let mut needed: Vec<usize> = spectra.iter().flatten().map(|(h, _)| *h).collect();
-        needed.sort_unstable();
-        needed.dedup();
-        // Factor what is missing.
-        let missing: Vec<usize> = {
-            let f = self.factors.lock().expect("factor cache");
-            needed
-                .iter()
-                .copied()
-                .filter(|h| !f.contains_key(h))
-                .collect()
-        };
-        let fresh: Vec<(usize, Factored)> = missing
-            .par_iter()
-            .map(|&h| {
-                let k = cyc.block(Operator::Stiffness, h);
-                (
-                    h,
-                    k.sp_cholesky(Side::Lower).map_err(|e| CyclicStaticError {
-                        harmonic: h,
-                        reason: format!("{e:?}"),
-                    }),
-                )
-            })
-            .collect();
-        {
-            let mut cache = self.factors.lock().expect("factor cache");
-            for (h, r) in fresh {
-                cache.insert(h, std::sync::Arc::new(r?));
-            }
-        }
-        let cache = self.factors.lock().expect("factor cache").clone();
-        let nd = cyc.ndof();
-        let cols: Vec<Vec<f64>> = spectra
-            .par_iter()
-            .map(|spec| {
-                // x_loc = (1/N)[x̂_0 + (−1)^k x̂_{N/2} + 2 Σ Re(x̂_h e^{i2πhk/N})].
-                let mut total = vec![0.0; nd];
-                for (h, v) in spec {
-                    let rhs = Mat::<f64>::from_fn(v.len(), 1, |i, _| v[i]);
-                    let x = cache[h].solve(&rhs);
-                    let phi: Vec<f64> = x.col(0).iter().copied().collect();
-                    let w = if cyc.is_real(*h) { 1.0 / nf } else { 2.0 / nf };
-                    cyc.expand_scaled_add(*h, &phi, w, &mut total);
-                }
-                total
-            })
-            .collect();
+        let cols: Vec<Vec<f64>> = cols.into_iter().collect::<Result<_, _>>()?;
         Ok(Mat::from_fn(nd, f.ncols(), |i, j| cols[j][i]))
     }
 }

@@ -76,6 +76,13 @@ pub enum EigenError {
     },
     #[error("Lanczos at σ = {shift:.6e} rad²/s²: dense eigen solve of the {size}×{size} projected matrix failed")]
     Projected { shift: f64, size: usize },
+    #[error("harmonic {harmonic} of {sectors} sectors: {source}")]
+    Harmonic {
+        harmonic: usize,
+        sectors: usize,
+        #[source]
+        source: Box<EigenError>,
+    },
     #[error(
         "the problem has {n} DOF, {locked} modes locked: no room for a Lanczos block of {block}"
     )]

@@ -255,12 +255,20 @@ fn dotv(a: &[f64], b: &[f64]) -> f64 {
 /// All to round-off (1e-12 relative).
 #[test]
 fn harmonic_algebra_matches_full_space() {
+    // Even N (real harmonics 0 and N/2) and odd N (only h = 0 real; h + 1
+    // folds back onto h at the top).
+    algebra_case(24, 12, &[0, 1, 2, 5, 11, 12]);
+    algebra_case(15, 8, &[0, 1, 2, 6, 7]);
+}
+
+fn algebra_case(around: usize, along: usize, cross_harmonics: &[usize]) {
     use clonk_fem::cyclic::Operator;
-    let t = clamped_tube(24, 12, None);
+    let t = clamped_tube(around, along, None);
     let cyc = detect(&t).unwrap();
+    assert_eq!(cyc.sectors(), around);
     let nd = t.red.nreduced();
     let nh = cyc.harmonic_count();
-    assert_eq!(nh, 13);
+    assert_eq!(nh, around / 2 + 1);
     let mut rng = Rng(7);
     let random_field = |rng: &mut Rng| -> Vec<Vec<f64>> {
         (0..nh)
@@ -323,7 +331,7 @@ fn harmonic_algebra_matches_full_space() {
         [0.0, 0.0, 1.0],
         [0.3, -0.5, 0.8],
     ] {
-        for h in [0, 1, 2, 5, 11, 12] {
+        for &h in cross_harmonics {
             let mut uh = vec![0.0; nd];
             cyc.expand_add(h, &zu[h], &mut uh);
             let mut direct = vec![0.0; nd];
@@ -343,7 +351,7 @@ fn harmonic_algebra_matches_full_space() {
             }
             let mut via = vec![0.0; nd];
             for (g, y) in cyc.cross(e, h, &zu[h]) {
-                assert!(g.abs_diff(h) <= 1 || (h == 12 && g == 11), "h {h} → {g}");
+                assert!(g.abs_diff(h) <= 1, "h {h} → {g}");
                 cyc.expand_add(g, &y, &mut via);
             }
             let scale = direct.iter().fold(0.0f64, |m, x| m.max(x.abs()));
