@@ -196,6 +196,22 @@ impl Fields {
         Self::from_parts(cyc, self.q.clone(), parts)
     }
 
+    /// Interior values at the system DOFs `dofs` (`dofs.len() × n`).
+    pub fn values_at(&self, cyc: &Cyclic, dofs: &[usize]) -> Mat<f64> {
+        let where_of = cyc.slot_of();
+        let mut out = Mat::<f64>::zeros(dofs.len(), self.ncols());
+        for (h, b) in self.harm.iter().enumerate() {
+            for (c, &j) in b.cols.iter().enumerate() {
+                let z = b.z.col(c);
+                let z = z.try_as_col_major().expect("contiguous column").as_slice();
+                for (i, &d) in dofs.iter().enumerate() {
+                    out[(i, j)] += cyc.value_at(h, z, &where_of, d);
+                }
+            }
+        }
+        out
+    }
+
     /// Interior values (cyclic system DOF order), `ni × n`.
     pub fn interior_values(&self, cyc: &Cyclic, ni: usize) -> Mat<f64> {
         let n = self.ncols();
@@ -544,15 +560,12 @@ pub(crate) fn invariants(
     // F_0 = T restricted to the boundary columns (masters and their ring
     // slaves), and F_a = e_a × F_0 node by node; the rows they touch.
     let tm = lay.t.as_ref();
-    let mut f0 = Mat::<f64>::zeros(nfull, nb);
     let mut rows: Vec<usize> = Vec::new();
-    for (i, &c) in lay.bdofs.iter().enumerate() {
-        for (&r, &v) in tm.row_idx_of_col_raw(c).iter().zip(tm.val_of_col(c)) {
-            f0[(r, i)] = v;
-            rows.push(r);
-        }
+    for &c in lay.bdofs {
+        rows.extend(tm.row_idx_of_col_raw(c).iter().copied());
     }
-    // Whole nodes (a cross product mixes the three components).
+    // Whole nodes (a cross product mixes the three components); F_k is
+    // stored on these support rows only.
     let mut nodes_touched: Vec<usize> = rows.iter().map(|r| r / 6).collect();
     nodes_touched.sort_unstable();
     nodes_touched.dedup();
@@ -560,54 +573,57 @@ pub(crate) fn invariants(
         .iter()
         .flat_map(|&p| (0..6).map(move |c| 6 * p + c))
         .collect();
+    let mut at = vec![usize::MAX; nfull];
+    for (i, &d) in support.iter().enumerate() {
+        at[d] = i;
+    }
+    let ns = support.len();
+    let mut f0 = Mat::<f64>::zeros(ns, nb);
+    for (i, &c) in lay.bdofs.iter().enumerate() {
+        for (&r, &v) in tm.row_idx_of_col_raw(c).iter().zip(tm.val_of_col(c)) {
+            f0[(at[r], i)] = v;
+        }
+    }
     let mut f = vec![f0];
     for a in 0..3 {
-        let mut fa = Mat::<f64>::zeros(nfull, nb);
+        let mut fa = Mat::<f64>::zeros(ns, nb);
         crate::reduce::cross_field(a, f[0].as_ref(), &mut fa, 0);
         f.push(fa);
     }
-    // P_k = M F_k from the support columns of M only.
+    // P_k = M F_k from the support columns of M: its interior rows (the
+    // dual coupling) and its support rows (the boundary block).
     let mf = lay.m_full.as_ref();
-    let p: Vec<Mat<f64>> = f
+    let mut interior_at = vec![usize::MAX; nfull];
+    for (i, &d) in lay.interior_full.iter().enumerate() {
+        interior_at[d] = i;
+    }
+    let products: Vec<(Mat<f64>, Mat<f64>)> = f
         .iter()
         .map(|fk| {
-            let mut pk = Mat::<f64>::zeros(nfull, nb);
-            for &r in &support {
+            let mut p_int = Mat::<f64>::zeros(ni, nb);
+            let mut p_sup = Mat::<f64>::zeros(ns, nb);
+            for (si, &r) in support.iter().enumerate() {
                 for (&i, &v) in mf.row_idx_of_col_raw(r).iter().zip(mf.val_of_col(r)) {
-                    for j in 0..nb {
-                        pk[(i, j)] += v * fk[(r, j)];
+                    if interior_at[i] != usize::MAX {
+                        for j in 0..nb {
+                            p_int[(interior_at[i], j)] += v * fk[(si, j)];
+                        }
+                    } else if at[i] != usize::MAX {
+                        for j in 0..nb {
+                            p_sup[(at[i], j)] += v * fk[(si, j)];
+                        }
                     }
                 }
             }
-            pk
+            (p_int, p_sup)
         })
         .collect();
-    let duals: Vec<Vec<Mat<f64>>> = p
+    let duals: Vec<Vec<Mat<f64>>> = products
         .iter()
-        .map(|pk| {
-            let vals = Mat::from_fn(ni, nb, |i, j| pk[(lay.interior_full[i], j)]);
-            dual_blocks(cyc, vals.as_ref())
-        })
+        .map(|(p_int, _)| dual_blocks(cyc, p_int.as_ref()))
         .collect();
     let s: Vec<Vec<Mat<f64>>> = (0..4)
-        .map(|a| {
-            (0..4)
-                .map(|b| {
-                    let mut sm = Mat::<f64>::zeros(nb, nb);
-                    for &r in &support {
-                        for i in 0..nb {
-                            let x = f[a][(r, i)];
-                            if x != 0.0 {
-                                for j in 0..nb {
-                                    sm[(i, j)] += x * p[b][(r, j)];
-                                }
-                            }
-                        }
-                    }
-                    sm
-                })
-                .collect()
-        })
+        .map(|a| (0..4).map(|b| f[a].transpose() * &products[b].1).collect())
         .collect();
     let metric = Metric::new(cyc, m_blocks, duals, s);
 

@@ -670,11 +670,29 @@ pub fn reduce_with_basis(
     let par = Par::Seq;
     let nfull = red.nfull();
     let tm = red.transformation();
+    // Full-field rows: all of them for the invariants of the sparse path
+    // (or the check), else only those of the interface and output nodes.
+    let full_field = !matches!(basis, Basis::Harmonic { .. }) || opts.check_invariants;
+    let mut slot = vec![usize::MAX; if full_field { 0 } else { nfull }];
+    let mut wanted: Vec<usize> = Vec::new();
+    if !full_field {
+        for (_, node) in opts.interfaces.iter().chain(&opts.outputs) {
+            for c in 0..6 {
+                let d = 6 * node + c;
+                if slot[d] == usize::MAX {
+                    slot[d] = wanted.len();
+                    wanted.push(d);
+                }
+            }
+        }
+    }
+    // Reduced-DOF rows of the modes: all (sparse path, or the check), or
+    // only those that the wanted full rows read through T.
     let (phi_r, inv) = match basis {
         Basis::Dense(psi) => {
             let phi_r = &psi * &n; // nr × ne
             drop(psi);
-            (phi_r, None)
+            (PhiR::Full(phi_r), None)
         }
         Basis::Harmonic { psi, m_blocks } => {
             let cyc = cyclic
@@ -704,59 +722,82 @@ pub fn reduce_with_basis(
                 &modes_f,
                 opts.second_order_invariants,
             );
-            let vals = modes_f.interior_values(cyc, ni);
-            let mut phi_r = Mat::<f64>::zeros(nr, ne);
-            for j in 0..ne {
-                for (bi, &row) in bdofs.iter().enumerate() {
-                    phi_r[(row, j)] = modes_f.q[(bi, j)];
+            let phi_r = if full_field {
+                let vals = modes_f.interior_values(cyc, ni);
+                let mut phi_r = Mat::<f64>::zeros(nr, ne);
+                for j in 0..ne {
+                    for (bi, &row) in bdofs.iter().enumerate() {
+                        phi_r[(row, j)] = modes_f.q[(bi, j)];
+                    }
+                    for (li, &row) in idofs.iter().enumerate() {
+                        phi_r[(row, j)] = vals[(li, j)];
+                    }
                 }
-                for (li, &row) in idofs.iter().enumerate() {
-                    phi_r[(row, j)] = vals[(li, j)];
+                PhiR::Full(phi_r)
+            } else {
+                // The reduced columns of T that feed the wanted rows.
+                let mut index = vec![usize::MAX; nr];
+                let mut cols: Vec<usize> = Vec::new();
+                for c in 0..tm.ncols() {
+                    if tm.row_idx_of_col(c).any(|d| slot[d] != usize::MAX) && index[c] == usize::MAX
+                    {
+                        index[c] = cols.len();
+                        cols.push(c);
+                    }
                 }
-            }
+                let interior: Vec<(usize, usize)> = cols
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &c)| local[c] != usize::MAX)
+                    .map(|(i, &c)| (i, local[c]))
+                    .collect();
+                let li: Vec<usize> = interior.iter().map(|&(_, l)| l).collect();
+                let vals = modes_f.values_at(cyc, &li);
+                let mut rows = Mat::<f64>::zeros(cols.len(), ne);
+                for (k, &(i, _)) in interior.iter().enumerate() {
+                    for j in 0..ne {
+                        rows[(i, j)] = vals[(k, j)];
+                    }
+                }
+                for (bi, &c) in bdofs.iter().enumerate() {
+                    if index[c] != usize::MAX {
+                        for j in 0..ne {
+                            rows[(index[c], j)] = modes_f.q[(bi, j)];
+                        }
+                    }
+                }
+                PhiR::Partial { index, rows }
+            };
             (phi_r, Some(inv))
         }
     };
-    // Full-field rows: all of them for the invariants of the sparse path
-    // (or the check), else only those of the interface and output nodes.
-    let full_field = inv.is_none() || opts.check_invariants;
-    let mut slot = vec![usize::MAX; if full_field { 0 } else { nfull }];
-    let mut wanted: Vec<usize> = Vec::new();
-    if !full_field {
-        for (_, node) in opts.interfaces.iter().chain(&opts.outputs) {
-            for c in 0..6 {
-                let d = 6 * node + c;
-                if slot[d] == usize::MAX {
-                    slot[d] = wanted.len();
-                    wanted.push(d);
-                }
-            }
+    let phi = match &phi_r {
+        PhiR::Full(phi_r) if full_field => {
+            let mut phi = Mat::<f64>::zeros(nfull, ne);
+            sparse_dense_matmul(
+                phi.as_mut(),
+                Accum::Replace,
+                tm.as_ref(),
+                phi_r.as_ref(),
+                1.0,
+                par,
+            );
+            phi
         }
-    }
-    let phi = if full_field {
-        let mut phi = Mat::<f64>::zeros(nfull, ne);
-        sparse_dense_matmul(
-            phi.as_mut(),
-            Accum::Replace,
-            tm.as_ref(),
-            phi_r.as_ref(),
-            1.0,
-            par,
-        );
-        phi
-    } else {
-        // Row d of T φ_r for the wanted d only (one pass over T).
-        let mut rows = Mat::<f64>::zeros(wanted.len(), ne);
-        for c in 0..tm.ncols() {
-            for (d, &v) in tm.row_idx_of_col(c).zip(tm.val_of_col(c)) {
-                if slot[d] != usize::MAX {
-                    for j in 0..ne {
-                        rows[(slot[d], j)] += v * phi_r[(c, j)];
+        _ => {
+            // Row d of T φ_r for the wanted d only (one pass over T).
+            let mut rows = Mat::<f64>::zeros(wanted.len(), ne);
+            for c in 0..tm.ncols() {
+                for (d, &v) in tm.row_idx_of_col(c).zip(tm.val_of_col(c)) {
+                    if slot[d] != usize::MAX {
+                        for j in 0..ne {
+                            rows[(slot[d], j)] += v * phi_r.get(c, j);
+                        }
                     }
                 }
             }
+            rows
         }
-        rows
     };
     drop(phi_r);
     let row_of = |d: usize| -> usize {
@@ -864,6 +905,25 @@ pub fn reduce_with_basis(
         n,
     };
     Ok((se, stats, cb))
+}
+
+/// Reduced-DOF rows of the final modes: all, or some of them.
+enum PhiR {
+    Full(Mat<f64>),
+    /// `rows[index[c]]` is reduced row c (`usize::MAX`: not formed).
+    Partial {
+        index: Vec<usize>,
+        rows: Mat<f64>,
+    },
+}
+
+impl PhiR {
+    fn get(&self, c: usize, j: usize) -> f64 {
+        match self {
+            PhiR::Full(m) => m[(c, j)],
+            PhiR::Partial { index, rows } => rows[(index[c], j)],
+        }
+    }
 }
 
 /// Whether the DOF layout allows the harmonic invariants: every full DOF
@@ -1031,8 +1091,8 @@ fn partition(
     let v = a.val();
     let mut col_ptr = Vec::with_capacity(ni + 1);
     col_ptr.push(0usize);
-    let mut rows = Vec::new();
-    let mut vals = Vec::new();
+    let mut rows = Vec::with_capacity(v.len());
+    let mut vals = Vec::with_capacity(v.len());
     let mut ib = Mat::<f64>::zeros(ni, nb);
     let mut bb = Mat::<f64>::zeros(nb, nb);
     for col in 0..a.ncols() {

@@ -625,6 +625,30 @@ impl Cyclic {
         out
     }
 
+    /// The value at system DOF `dof` of the field of harmonic h with
+    /// coefficients `z` (`where_of` is [`Self::slot_of`]).
+    pub fn value_at(&self, h: usize, z: &[f64], where_of: &[(usize, usize)], dof: usize) -> f64 {
+        let n = self.sectors;
+        let ns = self.slots;
+        let (s, k) = where_of[dof];
+        let s0 = s - s % 3;
+        let ang = 2.0 * PI * ((h * k) % n) as f64 / n as f64;
+        let (sn, cs) = ang.sin_cos();
+        let real = self.is_real(h);
+        let r = &self.rot[k];
+        let c = s % 3;
+        (0..3)
+            .map(|i| {
+                let l = if real {
+                    z[s0 + i] * cs
+                } else {
+                    z[s0 + i] * cs - z[ns + s0 + i] * sn
+                };
+                r[c][i] * l
+            })
+            .sum()
+    }
+
     /// Harmonic and sector of each system DOF: `(slot, sector)`.
     pub fn slot_of(&self) -> Vec<(usize, usize)> {
         self.where_of()
