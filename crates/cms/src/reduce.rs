@@ -738,10 +738,9 @@ pub fn reduce_with_basis(
                 // The reduced columns of T that feed the wanted rows.
                 let mut index = vec![usize::MAX; nr];
                 let mut cols: Vec<usize> = Vec::new();
-                for c in 0..tm.ncols() {
-                    if tm.row_idx_of_col(c).any(|d| slot[d] != usize::MAX) && index[c] == usize::MAX
-                    {
-                        index[c] = cols.len();
+                for (c, ix) in index.iter_mut().enumerate() {
+                    if tm.row_idx_of_col(c).any(|d| slot[d] != usize::MAX) {
+                        *ix = cols.len();
                         cols.push(c);
                     }
                 }
