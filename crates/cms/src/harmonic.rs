@@ -27,6 +27,8 @@
 //! `e_x ×`, `e_y ×`, `e_z ×`) from the few columns of the ring slaves.
 
 use clonk_fem::cyclic::{Cyclic, CyclicStatic, Operator};
+
+use crate::reduce::max_abs;
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::sparse::SparseColMat;
@@ -396,24 +398,13 @@ impl<'a> Metric<'a> {
     /// of kind `k` (`c_h A_h ẑ_h + Ď_k q`), per harmonic as
     /// `harmonic_dim(h) × n`.
     pub fn apply(&self, u: &Fields, k: usize) -> Vec<Mat<f64>> {
+        let au = self.prepare(u);
         (0..self.blocks.len())
             .map(|h| {
                 let mut out = &self.duals[k][h] * &u.q;
-                let b = &u.harm[h];
-                if !b.cols.is_empty() {
-                    let mut az = Mat::<f64>::zeros(b.z.nrows(), b.cols.len());
-                    sparse_dense_matmul(
-                        az.as_mut(),
-                        Accum::Replace,
-                        self.blocks[h].as_ref(),
-                        b.z.as_ref(),
-                        self.cyc.harmonic_weight(h),
-                        Par::Seq,
-                    );
-                    for (c, &j) in b.cols.iter().enumerate() {
-                        for i in 0..az.nrows() {
-                            out[(i, j)] += az[(i, c)];
-                        }
+                for (c, &j) in u.harm[h].cols.iter().enumerate() {
+                    for i in 0..out.nrows() {
+                        out[(i, j)] += au[h][(i, c)];
                     }
                 }
                 out
@@ -447,16 +438,6 @@ pub(crate) fn solve_loads(
         }
     }
     Ok(Fields::from_parts(cyc, Mat::zeros(nb, n), parts))
-}
-
-fn max_abs(a: MatRef<'_, f64>) -> f64 {
-    let mut m: f64 = 0.0;
-    for j in 0..a.ncols() {
-        for i in 0..a.nrows() {
-            m = m.max(a[(i, j)].abs());
-        }
-    }
-    m
 }
 
 /// The residual inertia vectors of [`crate::reduce`] in harmonic form:
@@ -511,19 +492,7 @@ pub(crate) fn residual_inertia_vectors(
     x = project_out(&x);
     x = project_out(&x);
     let gram = crate::reduce::symmetrise(&m_red.form(&x, 0, &x, 0));
-    let nx = x.ncols();
-    let eig = gram.self_adjoint_eigen(Side::Lower).map_err(|e| {
-        format!("eigen decomposition of the residual vectors' Gram matrix failed ({e:?})")
-    })?;
-    let vals: Vec<f64> = (0..nx).map(|i| eig.S()[i]).collect();
-    let vmax = vals.iter().copied().fold(0.0f64, f64::max);
-    let keep: Vec<usize> = (0..nx)
-        .filter(|&i| vmax > 0.0 && vals[i] > 1e-10 * vmax)
-        .collect();
-    let u = eig.U();
-    let t = Mat::from_fn(nx, keep.len(), |i, j| {
-        u[(i, keep[j])] / vals[keep[j]].sqrt()
-    });
+    let t = crate::reduce::whitening(&gram).map_err(|e| format!("residual vectors: {e}"))?;
     let out = x.combine_exact(cyc, t.as_ref());
     Ok(project_out(&out))
 }

@@ -1058,18 +1058,9 @@ fn residual_inertia_vectors(
     project_out(&mut x);
     m_ii_mul.mul_into(x.as_ref(), mx.as_mut());
     let gram = symmetrise(&(x.transpose() * &mx));
-    let Ok(eig) = gram.self_adjoint_eigen(Side::Lower) else {
+    let Ok(t) = whitening(&gram) else {
         return Ok(Mat::zeros(ni, 0));
     };
-    let vals: Vec<f64> = (0..nb).map(|i| eig.S()[i]).collect();
-    let vmax = vals.iter().copied().fold(0.0f64, f64::max);
-    let keep: Vec<usize> = (0..nb)
-        .filter(|&i| vmax > 0.0 && vals[i] > 1e-10 * vmax)
-        .collect();
-    let u = eig.U();
-    let t = Mat::from_fn(nb, keep.len(), |i, j| {
-        u[(i, keep[j])] / vals[keep[j]].sqrt()
-    });
     let mut out = &x * &t;
     project_out(&mut out);
     Ok(out)
@@ -1121,7 +1112,7 @@ pub(crate) fn symmetrise(a: &Mat<f64>) -> Mat<f64> {
     Mat::from_fn(a.nrows(), a.ncols(), |i, j| 0.5 * (a[(i, j)] + a[(j, i)]))
 }
 
-fn max_abs(a: MatRef<'_, f64>) -> f64 {
+pub(crate) fn max_abs(a: MatRef<'_, f64>) -> f64 {
     let mut m: f64 = 0.0;
     for j in 0..a.ncols() {
         for i in 0..a.nrows() {
@@ -1129,6 +1120,25 @@ fn max_abs(a: MatRef<'_, f64>) -> f64 {
         }
     }
     m
+}
+
+/// `T = U Λ^{-1/2}` over the eigenpairs of a Gram matrix with `λ` above
+/// `1e-10` of the largest (the other directions are dependent): `X T` is
+/// orthonormal in the Gram's inner product.
+pub(crate) fn whitening(gram: &Mat<f64>) -> Result<Mat<f64>, String> {
+    let n = gram.nrows();
+    let eig = gram
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| format!("eigen decomposition of the Gram matrix failed ({e:?})"))?;
+    let vals: Vec<f64> = (0..n).map(|i| eig.S()[i]).collect();
+    let vmax = vals.iter().copied().fold(0.0f64, f64::max);
+    let keep: Vec<usize> = (0..n)
+        .filter(|&i| vmax > 0.0 && vals[i] > 1e-10 * vmax)
+        .collect();
+    let u = eig.U();
+    Ok(Mat::from_fn(n, keep.len(), |i, j| {
+        u[(i, keep[j])] / vals[keep[j]].sqrt()
+    }))
 }
 
 /// Dense `K x = λ M x` for symmetric K and SPD M: eigenvalues ascending,
