@@ -27,7 +27,8 @@ With ``--spec`` a JSON object adds expectations:
           "description": "sample times",
           "values": [0.0, 0.001],    # compared element-wise (flattened, row-major)
           "rtol": 0.0,               # relative tolerance for "values" (default 0: exact)
-          "attrs": {"fs": 1000.0}
+          "attrs": {"fs": 1000.0},
+          "ramp": [0.0, 0.5]         # every element i equals 0.0 + 0.5 i, exactly
         }
       }
     }
@@ -142,8 +143,19 @@ def check(path, spec):
         if schema is None or not np.issubdtype(np.asarray(schema).dtype, np.integer) or int(schema) < 1:
             failures.append(f"/: root attribute clonk_schema missing or not an integer >= 1 ({schema!r})")
 
+        # Names first, objects opened one by one: an object libhdf5 cannot
+        # open is reported as a failure of that object, not a crash.
+        names = []
+        f.visit(names.append)
         datasets = []
-        f.visititems(lambda name, obj: datasets.append(name) if isinstance(obj, h5py.Dataset) else None)
+        for name in names:
+            try:
+                obj = f[name]
+            except Exception as exc:
+                failures.append(f"/{name}: libhdf5 cannot open it: {exc}")
+                continue
+            if isinstance(obj, h5py.Dataset):
+                datasets.append(name)
         for name in datasets:
             ds = f[name]
             for key in ("unit", "description"):
@@ -198,6 +210,15 @@ def check(path, spec):
                 actual = text(ds.attrs.get(key))
                 if actual is None or not same(expected, actual, 0.0):
                     failures.append(f"/{name}: attribute {key!r} is {actual!r}, expected {expected!r}")
+            if "ramp" in want:
+                offset, step = want["ramp"]
+                flat = np.asarray(ds[()]).ravel()
+                expected = offset + step * np.arange(flat.size, dtype=np.float64)
+                bad = np.flatnonzero(flat.astype(np.float64) != expected)
+                if bad.size:
+                    i = int(bad[0])
+                    failures.append(f"/{name}[{i}]: {flat[i]!r}, expected {expected[i]!r} "
+                                    f"({bad.size} of {flat.size} elements differ)")
             if "values" in want:
                 flat = ds[()].ravel()
                 if dtype == "string" or flat.dtype.kind in ("S", "O"):
@@ -228,8 +249,8 @@ def main():
             spec = json.load(fh)
     try:
         datasets, failures = check(args.file, spec)
-    except OSError as exc:
-        print(f"{args.file}: h5py cannot open it: {exc}")
+    except Exception as exc:  # any libhdf5 refusal is a failed check, not a crash
+        print(f"{args.file}: h5py cannot read it: {type(exc).__name__}: {exc}")
         return 1
     for line in failures:
         print(f"{args.file}: {line}")

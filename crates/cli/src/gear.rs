@@ -9,8 +9,8 @@ use clonk_gear::{
 };
 use clonk_model::model::GearPair;
 
-use crate::io::write_atomic;
 use crate::Outcome;
+use clonk_h5::write_atomic;
 
 pub struct GearArgs<'a> {
     pub file: &'a Path,

@@ -9,7 +9,6 @@ use std::process::ExitCode;
 mod check;
 mod fit;
 mod gear;
-mod io;
 mod mesh;
 mod modes;
 mod reduce;

@@ -9,13 +9,13 @@ use std::time::Instant;
 use clonk_fem::classify::{ClassifiedMode, ModeKind};
 use clonk_fem::eigen::Want;
 use clonk_fem::modal::{analyse_with, ModalResult};
+use clonk_h5::{Attr, FileKind, H5File};
 use clonk_model::component::shell_model;
 use clonk_model::units::Dim;
-use clonk_signal::h5::{Attr, FileKind, H5File};
 
-use crate::io::{create_dir, write_atomic};
 use crate::units::quantity;
 use crate::Outcome;
+use clonk_h5::{prepare_output_dir, write_atomic};
 
 pub struct ModesArgs<'a> {
     pub component: &'a Path,
@@ -116,7 +116,7 @@ pub fn run(a: &ModesArgs<'_>) -> anyhow::Result<Outcome> {
             return Ok(Outcome::Failed);
         }
     };
-    create_dir(a.out)?;
+    prepare_output_dir(a.out)?;
     let csv = modes_csv(&res);
     write_atomic(&a.out.join("modes.csv"), csv.as_bytes())?;
     let h5 = modes_h5(&comp, &sc, &res, &boundary)?;

@@ -11,10 +11,10 @@
 
 use crate::Outcome;
 use anyhow::Context;
+use clonk_h5::{Attr, FileKind, H5File};
 use clonk_model::build::Built;
 use clonk_model::run::{Modes, RunOutput};
 use clonk_model::Model;
-use clonk_signal::h5::{Attr, FileKind, H5File};
 use clonk_signal::recording::{Channel, Recording};
 use std::path::Path;
 

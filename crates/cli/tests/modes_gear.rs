@@ -117,11 +117,8 @@ clamp = ["end_a", "end_b"]
     let _ = r;
 
     // The HDF5 file: the Rust reader checks the schema of a modes file.
-    let h = clonk_signal::h5::H5File::read_kind(
-        &outdir.join("modes.h5"),
-        clonk_signal::h5::FileKind::Modes,
-    )
-    .unwrap();
+    let h =
+        clonk_h5::H5File::read_kind(&outdir.join("modes.h5"), clonk_h5::FileKind::Modes).unwrap();
     let (f, _) = h.f64("modes/frequency").unwrap();
     assert_eq!(f.len(), rows.len());
     // And h5py, where it is installed (CI requires it).

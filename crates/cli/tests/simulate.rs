@@ -35,7 +35,7 @@ fn eigen_json_gives_table3_mode1() {
 /// `clonk simulate --case CASE` of `model` into a fresh directory; asserts
 /// exit 0 and a run to the case duration (2 s); returns the directory and
 /// the run file.
-fn simulate(case: &str, model: &str) -> (std::path::PathBuf, clonk_signal::h5::H5File) {
+fn simulate(case: &str, model: &str) -> (std::path::PathBuf, clonk_h5::H5File) {
     let dir = std::env::temp_dir().join(format!("clonk_sim_{case}_{}", std::process::id()));
     let out = clonk()
         .args(["simulate", "--case", case, "--out"])
@@ -49,7 +49,7 @@ fn simulate(case: &str, model: &str) -> (std::path::PathBuf, clonk_signal::h5::H
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let f = clonk_signal::h5::H5File::read(&dir.join("run.h5")).unwrap();
+    let f = clonk_h5::H5File::read(&dir.join("run.h5")).unwrap();
     let (t, _) = f.f64("run/time").unwrap();
     assert!((t[t.len() - 1] - 2.0).abs() < 1e-9);
     (dir, f)

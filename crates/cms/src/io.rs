@@ -1,4 +1,4 @@
-//! The superelement file: HDF5 through `clonk_signal::h5`, schema in
+//! The superelement file: HDF5 through `clonk_h5`, schema in
 //! `docs/hdf5-schema.md` ("Superelement file"), versioned by the root
 //! `clonk_schema` and by the `/superelement` attribute
 //! `superelement_schema` ([`SUPERELEMENT_SCHEMA`]).
@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use clonk_signal::h5::{Attr, FileKind, H5File};
+use clonk_h5::{Attr, FileKind, H5File};
 
 use crate::error::CmsError;
 use crate::{Invariants, ModeSelection, NodeShapes, SelectionRecord, Source, Superelement};
@@ -19,9 +19,9 @@ pub const SUPERELEMENT_SCHEMA: i64 = 1;
 
 const G: &str = "superelement";
 
-fn tree(path: &Path) -> impl Fn(clonk_signal::SignalError) -> CmsError + '_ {
+fn tree(path: &Path) -> impl Fn(clonk_h5::H5Error) -> CmsError + '_ {
     move |e| {
-        // The signal layer's messages already start with the file name.
+        // The HDF5 layer's messages already start with the file name.
         let text = e.to_string();
         let prefix = format!("{}: ", path.display());
         let reason = text.strip_prefix(&prefix).unwrap_or(&text).to_string();
@@ -33,7 +33,7 @@ fn tree(path: &Path) -> impl Fn(clonk_signal::SignalError) -> CmsError + '_ {
 }
 
 /// The HDF5 tree of a superelement.
-pub fn to_h5(se: &Superelement) -> Result<H5File, clonk_signal::SignalError> {
+pub fn to_h5(se: &Superelement) -> Result<H5File, clonk_h5::H5Error> {
     let mut f = H5File::of_kind(FileKind::Superelement);
     let nq = se.modes();
     let s = &se.selection;
@@ -291,7 +291,7 @@ pub fn from_h5(f: &H5File, path: &Path) -> Result<Superelement, CmsError> {
     };
     let sig = |what: &str| {
         let what = what.to_string();
-        move |e: clonk_signal::SignalError| CmsError::File {
+        move |e: clonk_h5::H5Error| CmsError::File {
             file: path.to_path_buf(),
             reason: format!("{what}: {e}"),
         }

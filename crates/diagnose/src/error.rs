@@ -38,7 +38,7 @@ pub enum DiagnoseError {
     },
     /// The HDF5 layer failed (file, object and reason inside).
     #[error(transparent)]
-    Signal(#[from] clonk_signal::SignalError),
+    H5(#[from] clonk_h5::H5Error),
     /// The operating system refused a file operation.
     #[error("{}: cannot {action}: {source}", file.display())]
     Io {

@@ -21,7 +21,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use clonk_signal::h5::{Attr, FileKind, H5File};
+use clonk_h5::{Attr, FileKind, H5File};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -435,7 +435,7 @@ impl SweepTable {
             file: file.to_path_buf(),
             reason,
         };
-        let sig = |e: clonk_signal::SignalError| bad(e.to_string());
+        let sig = |e: clonk_h5::H5Error| bad(e.to_string());
         let attr_str = |name: &str| -> Result<String> {
             f.attr("sweep", name)
                 .map_err(sig)?

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use clonk_diagnose::sweep::{
     merge, merge_files, run, Axis, CaseOutcome, Grid, Shard, SweepSpec, SweepTable,
 };
-use clonk_signal::h5::H5File;
+use clonk_h5::H5File;
 
 fn spec() -> SweepSpec {
     SweepSpec {

@@ -41,21 +41,9 @@ pub enum SignalError {
     /// A file's extension names no recording format this crate reads.
     #[error("{}: unknown recording format {extension:?} (csv, txt, wav, uff, unv, h5, hdf5)", file.display())]
     UnknownFormat { file: PathBuf, extension: String },
-    /// A file is not a readable HDF5 file (truncated, corrupt, wrong format).
-    #[error("{}: not a readable HDF5 file: {reason}", file.display())]
-    Hdf5File { file: PathBuf, reason: String },
-    /// An object inside an HDF5 file cannot be read or lacks something
-    /// the clonk schema requires.
-    #[error("{}: {object}: {reason}", file.display())]
-    Hdf5Object {
-        file: PathBuf,
-        object: String,
-        reason: String,
-    },
-    /// An HDF5 tree being built in memory is inconsistent (name clash,
-    /// shape not matching the data, missing object).
-    #[error("HDF5 tree: {path}: {reason}")]
-    Tree { path: String, reason: String },
+    /// An HDF5 file or tree (the clonk HDF5 layer).
+    #[error(transparent)]
+    H5(#[from] clonk_h5::H5Error),
     /// A signal-processing call got arguments it cannot work with.
     #[error("{function}: {reason}")]
     InvalidInput {

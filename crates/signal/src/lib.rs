@@ -1,5 +1,5 @@
-//! `clonk_signal`: recordings, spectra, wavelets, order analysis, the clonk
-//! HDF5 layer and PNG plots.
+//! `clonk_signal`: recordings, spectra, wavelets, order analysis and PNG
+//! plots (HDF5 through `clonk_h5`).
 //!
 //! # Conventions
 //! - SI units inside: time in s, frequency in Hz, angle in rad, angular
@@ -24,7 +24,6 @@
 
 pub mod cwt;
 pub mod error;
-pub mod h5;
 pub mod order;
 pub mod plot;
 pub mod recording;

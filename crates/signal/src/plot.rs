@@ -5,7 +5,7 @@
 //! fonts or fontconfig. The PNG is drawn to a temporary file beside the
 //! target and renamed into place.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
@@ -108,25 +108,18 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> Option<(f64, f64)> {
     Some((lo - pad, hi + pad))
 }
 
-fn temp_png(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "plot".into());
-    let dir = path.parent().unwrap_or_else(|| Path::new("."));
-    dir.join(format!(".{name}.tmp{}.png", std::process::id()))
+fn temp_png(path: &Path) -> Result<clonk_h5::TempFile> {
+    Ok(clonk_h5::TempFile::beside(path)?)
 }
 
-fn finish(tmp: &Path, path: &Path, drawn: std::result::Result<(), String>) -> Result<()> {
-    if let Err(e) = drawn {
-        let _ = std::fs::remove_file(tmp);
-        return Err(plot_err(path, e));
-    }
-    std::fs::rename(tmp, path).map_err(|source| SignalError::Io {
-        file: path.to_path_buf(),
-        action: "rename the plot into place",
-        source,
-    })
+fn finish(
+    tmp: clonk_h5::TempFile,
+    path: &Path,
+    drawn: std::result::Result<(), String>,
+) -> Result<()> {
+    // An uncommitted temporary file is removed when dropped.
+    drawn.map_err(|e| plot_err(path, e))?;
+    Ok(tmp.commit()?)
 }
 
 /// Tick label: up to four significant digits, no trailing zeros,
@@ -339,14 +332,14 @@ pub fn line_plot_png(path: &Path, spec: &PlotSpec, series: &[Series<'_>]) -> Res
     if series.is_empty() {
         return Err(plot_err(path, "nothing to plot"));
     }
-    let tmp = temp_png(path);
+    let tmp = temp_png(path)?;
     let drawn = (|| {
-        let root = BitMapBackend::new(&tmp, (spec.width, spec.height)).into_drawing_area();
+        let root = BitMapBackend::new(tmp.path(), (spec.width, spec.height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         draw_any(&root, spec, series, 24)?;
         root.present().map_err(|e| e.to_string())
     })();
-    finish(&tmp, path, drawn)
+    finish(tmp, path, drawn)
 }
 
 /// Time histories of the named channels of a recording, one panel per
@@ -365,10 +358,10 @@ pub fn time_history_png(
         .iter()
         .map(|&n| rec.channel(n))
         .collect::<Result<Vec<_>>>()?;
-    let tmp = temp_png(path);
+    let tmp = temp_png(path)?;
     let height = (260 * chans.len() as u32).max(400) + 40;
     let drawn = (|| {
-        let root = BitMapBackend::new(&tmp, (1200, height)).into_drawing_area();
+        let root = BitMapBackend::new(tmp.path(), (1200, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let root = root.titled(title, (FONT, 24)).map_err(|e| e.to_string())?;
         let panels = root.split_evenly((chans.len(), 1));
@@ -383,7 +376,7 @@ pub fn time_history_png(
         }
         root.present().map_err(|e| e.to_string())
     })();
-    finish(&tmp, path, drawn)
+    finish(tmp, path, drawn)
 }
 
 /// Memory layout of a grid of values over `x` (e.g. time) and `y` (e.g.
@@ -575,9 +568,9 @@ pub fn heatmap_png(
         .collect();
     let ex = edges(&cx, false);
     let ey = edges(&cy, spec.log_y);
-    let tmp = temp_png(path);
+    let tmp = temp_png(path)?;
     let drawn = (|| {
-        let root = BitMapBackend::new(&tmp, (spec.width, spec.height)).into_drawing_area();
+        let root = BitMapBackend::new(tmp.path(), (spec.width, spec.height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (main, bar) = root.split_horizontally(spec.width.saturating_sub(130));
         let x_range = ex[0]..ex[ex.len() - 1];
@@ -642,7 +635,7 @@ pub fn heatmap_png(
             .map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())
     })();
-    finish(&tmp, path, drawn)
+    finish(tmp, path, drawn)
 }
 
 fn mesh<X, Y>(

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Result, SignalError};
-use crate::h5::H5File;
+use clonk_h5::H5File;
 
 /// Unit of a channel whose file states none.
 pub const UNIT_UNKNOWN: &str = "unknown";
@@ -590,10 +590,12 @@ impl Recording {
     /// `/run/sensors` (see docs/hdf5-schema.md).
     pub fn from_h5(path: &Path) -> Result<Self> {
         let f = H5File::read(path)?;
-        let obj = |object: &str, reason: String| SignalError::Hdf5Object {
-            file: path.to_path_buf(),
-            object: object.to_string(),
-            reason,
+        let obj = |object: &str, reason: String| {
+            SignalError::H5(clonk_h5::H5Error::Object {
+                file: path.to_path_buf(),
+                object: object.to_string(),
+                reason,
+            })
         };
         let (time, _) = f
             .f64("run/time")
@@ -603,8 +605,8 @@ impl Recording {
             .map_err(|e| obj("/run/sensors", e.to_string()))?;
         // Channel order as written (`order` attribute), else by name.
         let order: Vec<String> = match sensors.attrs.get("order") {
-            Some(crate::h5::Attr::Strs(v)) => v.clone(),
-            Some(crate::h5::Attr::Str(v)) => vec![v.clone()],
+            Some(clonk_h5::Attr::Strs(v)) => v.clone(),
+            Some(clonk_h5::Attr::Str(v)) => vec![v.clone()],
             _ => sensors.datasets.keys().cloned().collect(),
         };
         let mut channels = Vec::new();
@@ -616,7 +618,7 @@ impl Recording {
                 )
             })?;
             let values = match &d.data {
-                crate::h5::Data::F64(v) => v.clone(),
+                clonk_h5::Data::F64(v) => v.clone(),
                 _ => return Err(obj(&format!("/run/sensors/{name}"), "not f64".into())),
             };
             if values.len() != time.len() {
@@ -658,8 +660,9 @@ impl Recording {
         file.set_attr(
             &format!("{group}/sensors"),
             "order",
-            crate::h5::Attr::Strs(order),
-        )
+            clonk_h5::Attr::Strs(order),
+        )?;
+        Ok(())
     }
 }
 

@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{invalid, Result};
-use crate::h5::{Attr, FileKind, H5File};
 use crate::plot::{
     heatmap_png, line_plot_png, time_history_png, Grid, GridLayout, HeatScale, PlotSpec, Series,
 };
@@ -14,6 +13,7 @@ use crate::spectrum::{
     amplitude_spectrum, stft, welch_psd, Detrend, SpectrogramScaling, StftConfig, WelchConfig,
     Window,
 };
+use clonk_h5::{Attr, FileKind, H5File};
 
 /// Settings of [`write_spectra`].
 #[derive(Debug, Clone, PartialEq)]

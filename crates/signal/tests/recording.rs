@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use clonk_signal::h5::{FileKind, H5File};
+use clonk_h5::{FileKind, H5File};
 use clonk_signal::recording::{CsvOptions, Recording, UNIT_UNKNOWN};
 
 fn p(name: &str) -> PathBuf {

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use clonk_signal::h5::{FileKind, H5File};
+use clonk_h5::{FileKind, H5File};
 use clonk_signal::recording::{CsvOptions, Recording};
 use clonk_signal::report::{write_spectra, SpectraConfig};
 

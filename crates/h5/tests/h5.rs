@@ -4,11 +4,11 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use clonk_signal::h5::{Attr, Data, FileKind, H5File, SCHEMA_VERSION};
-use clonk_signal::SignalError;
+use clonk_h5::H5Error;
+use clonk_h5::{Attr, Data, FileKind, H5File, SCHEMA_VERSION};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("clonk_signal_h5_{}_{name}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("clonk_h5_{}_{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -203,7 +203,7 @@ fn h5py_reads_what_we_write() {
 
     let mut datasets = serde_json::Map::new();
     fn walk(
-        g: &clonk_signal::h5::Group,
+        g: &clonk_h5::Group,
         prefix: &str,
         out: &mut serde_json::Map<String, serde_json::Value>,
     ) {
@@ -335,10 +335,7 @@ fn corrupt_and_truncated_files_are_refused() {
 
     let csv = dir.join("not.h5");
     std::fs::write(&csv, "time,torque\n0,1\n").unwrap();
-    assert!(matches!(
-        H5File::read(&csv),
-        Err(SignalError::Hdf5File { .. })
-    ));
+    assert!(matches!(H5File::read(&csv), Err(H5Error::File { .. })));
 
     // A flipped byte inside the data of /run/k: caught by fletcher32.
     let k_bytes: Vec<u8> = 3.0f64.to_le_bytes().to_vec();
@@ -598,4 +595,109 @@ fn file_kinds_follow_the_schema() {
         }
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Every size and shape through h5py (libhdf5 2.x refuses chunk layouts
+/// whose dimension field is wider than its minimum: 65 536 elements and up
+/// were unreadable before the chunk shape kept every dimension below
+/// 65 536). Values are ramps `offset + step · i`, exact in f64, i64 and
+/// u32 at these sizes, so h5py compares every element without a JSON copy.
+/// Reference: h5py 3.x over the C libhdf5 (an independent reader), and
+/// h5dump where it is installed.
+#[test]
+fn h5py_reads_every_size_and_shape() {
+    if !h5py_available() {
+        return;
+    }
+    let dir = scratch("sizes");
+    let mut cases: Vec<(String, Vec<usize>, &str)> = Vec::new();
+    for n in [1usize, 65_535, 65_536, 1_000_000, 10_000_000] {
+        cases.push((format!("f64_{n}"), vec![n], "f64"));
+        if n >= 8 {
+            cases.push((format!("f64_{n}_rows"), vec![n / 8, 8], "f64"));
+            cases.push((format!("f64_{n}_cols"), vec![8, n / 8], "f64"));
+        }
+        if n <= 1_000_000 {
+            cases.push((format!("f64_{n}_column"), vec![n, 1], "f64"));
+            cases.push((format!("f64_{n}_row"), vec![1, n], "f64"));
+            cases.push((format!("i64_{n}"), vec![n], "i64"));
+            cases.push((format!("u32_{n}"), vec![n], "u32"));
+        }
+    }
+    let mut checked = 0;
+    for (name, shape, dtype) in &cases {
+        let n: usize = shape.iter().product();
+        let mut f = H5File::new();
+        let path = format!("data/{name}");
+        match *dtype {
+            "f64" => {
+                let v: Vec<f64> = (0..n).map(|i| -3.0 + 0.25 * i as f64).collect();
+                f.add_f64(&path, &v, shape, "m", "ramp").unwrap();
+            }
+            "i64" => {
+                let v: Vec<i64> = (0..n).map(|i| -3 + 7 * i as i64).collect();
+                f.add_i64(&path, &v, shape, "1", "ramp").unwrap();
+            }
+            _ => {
+                let v: Vec<u32> = (0..n).map(|i| 3 + 2 * i as u32).collect();
+                f.add_u32(&path, &v, shape, "1", "ramp").unwrap();
+            }
+        }
+        let ramp = match *dtype {
+            "f64" => [-3.0, 0.25],
+            "i64" => [-3.0, 7.0],
+            _ => [3.0, 2.0],
+        };
+        let file = dir.join(format!("{name}.h5"));
+        f.write(&file).unwrap();
+        let spec = serde_json::json!({"datasets": {path.clone(): {
+            "dtype": dtype, "shape": shape, "unit": f.dataset(&path).unwrap().unit().unwrap(),
+            "ramp": ramp,
+        }}});
+        let (ok, text) = run_check(&file, &spec, &dir);
+        assert!(ok, "{name} {shape:?}: h5py: {text}");
+        if h5dump_available() {
+            let out = Command::new("h5dump")
+                .args(["-H"])
+                .arg(&file)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{name}: h5dump -H failed: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        // Our own reader agrees, bit for bit.
+        assert_eq!(H5File::read(&file).unwrap(), f, "{name}");
+        std::fs::remove_file(&file).unwrap();
+        checked += 1;
+    }
+    assert_eq!(checked, cases.len());
+
+    // Strings: 100 000 of them, and one longer than a chunk dimension may be.
+    let mut f = H5File::new();
+    let names: Vec<String> = (0..100_000).map(|i| format!("channel_{i:06}")).collect();
+    f.add_strings("names", &names, "many strings").unwrap();
+    let long = "x".repeat(70_000);
+    f.add_strings("long", &[long.as_str(), "short"], "one long string")
+        .unwrap();
+    let file = dir.join("strings.h5");
+    f.write(&file).unwrap();
+    let spec = serde_json::json!({"datasets": {
+        "names": {"dtype": "string", "shape": [100_000], "values": ["channel_000000", "channel_000001"]},
+        "long": {"dtype": "string", "shape": [2], "values": [long, "short"]},
+    }});
+    let (ok, text) = run_check(&file, &spec, &dir);
+    assert!(ok, "strings: h5py: {text}");
+    assert_eq!(H5File::read(&file).unwrap(), f);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn h5dump_available() -> bool {
+    Command::new("h5dump")
+        .arg("--version")
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false)
 }
