@@ -38,9 +38,9 @@ fn main() {
     std::fs::create_dir_all(out).unwrap();
     for (case, run, figs) in [(1, 4, (10, 11)), (2, 9, (12, 13))] {
         let m = clonk_model::load(&root.join(format!("clunk_rig_case{case}.toml"))).unwrap();
-        let mut b = clonk_model::build(&m, &format!("run{run}")).unwrap();
+        let mut b = clonk_sim::build(&m, &format!("run{run}")).unwrap();
         let init = b.initial_state().unwrap();
-        let r = clonk_model::run::run_transient(&mut b, &init, &mut |_| {}).unwrap();
+        let r = clonk_sim::run::run_transient(&mut b, &init, &mut |_| {}).unwrap();
         let rec = Recording {
             source: PathBuf::from(format!("case{case}_run{run}")),
             time: r.time.clone(),

@@ -57,7 +57,7 @@ fn superelements(model: &clonk_model::Model) {
     for p in &model.parts {
         let Some(c) = p.component else { continue };
         // A missing file is a note for `check`: the count above needs none.
-        match clonk_model::build::load_superelement(model, c) {
+        match clonk_sim::build::load_superelement(model, c) {
             Err(e) => println!("note: {e}"),
             Ok((file, se)) => {
                 let inv = &se.invariants;

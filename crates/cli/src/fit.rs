@@ -3,7 +3,7 @@
 //! Modal targets: each evaluation sets the parameters on a copy of the
 //! checked model ([`clonk_model::params`]), builds the case, finds its
 //! initial state and linearises as `clonk eigen` does
-//! ([`clonk_model::run::eigen`]); damped frequencies, damping ratios and
+//! ([`clonk_sim::run::eigen`]); damped frequencies, damping ratios and
 //! shape magnitudes (joint coordinates, unit norm) are the simulated
 //! [`Response`]. Levenberg–Marquardt ([`clonk_diagnose::target::fit`]).
 //! The updated model is the input text with the fitted values replaced in
@@ -159,13 +159,13 @@ pub fn response(
     for (n, v) in names.iter().zip(values) {
         clonk_model::params::set(&mut m, n, *v).map_err(|e| e.to_string())?;
     }
-    let built = clonk_model::build(&m, case).map_err(|e| e.to_string())?;
+    let built = clonk_sim::build(&m, case).map_err(|e| e.to_string())?;
     let init = built
         .initial_state()
         .map_err(|e| format!("initial state: {e}"))?;
     let mut r = Response::default();
     if modal {
-        let modes = clonk_model::run::eigen(&built, &init).map_err(|e| e.to_string())?;
+        let modes = clonk_sim::run::eigen(&built, &init).map_err(|e| e.to_string())?;
         r.modes = modes
             .modes
             .iter()
@@ -178,7 +178,7 @@ pub fn response(
     }
     if transient {
         let mut built = built;
-        let out = clonk_model::run::run_transient(&mut built, &init, &mut |_| {})
+        let out = clonk_sim::run::run_transient(&mut built, &init, &mut |_| {})
             .map_err(|e| e.to_string())?;
         if let Some(f) = &out.failure {
             return Err(format!("solver stopped at t = {:.6} s: {}", f.t, f.reason));

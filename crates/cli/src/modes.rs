@@ -10,8 +10,8 @@ use clonk_fem::classify::{ClassifiedMode, ModeKind};
 use clonk_fem::eigen::Want;
 use clonk_fem::modal::{analyse_with, ModalResult};
 use clonk_h5::{Attr, FileKind, H5File};
-use clonk_model::component::shell_model;
 use clonk_model::units::Dim;
+use clonk_sim::component::shell_model;
 
 use crate::units::quantity;
 use crate::Outcome;
@@ -190,7 +190,7 @@ fn print_table(res: &ModalResult) {
 
 fn modes_h5(
     comp: &clonk_model::model::Component,
-    sc: &clonk_model::component::ShellComponent,
+    sc: &clonk_sim::component::ShellComponent,
     res: &ModalResult,
     boundary: &str,
 ) -> anyhow::Result<H5File> {

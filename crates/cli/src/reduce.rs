@@ -6,8 +6,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use clonk_cms::{reduce, ModeSelection, ReduceOptions};
-use clonk_model::component::shell_model;
 use clonk_model::units::Dim;
+use clonk_sim::component::shell_model;
 
 use crate::units::quantity;
 use crate::Outcome;

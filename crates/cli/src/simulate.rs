@@ -12,10 +12,10 @@
 use crate::Outcome;
 use anyhow::Context;
 use clonk_h5::{Attr, FileKind, H5File};
-use clonk_model::build::Built;
-use clonk_model::run::{Modes, RunOutput};
 use clonk_model::Model;
 use clonk_signal::recording::{Channel, Recording};
+use clonk_sim::build::Simulation;
+use clonk_sim::run::{Modes, RunOutput};
 use std::path::Path;
 
 fn load(path: &Path) -> Option<Model> {
@@ -30,7 +30,7 @@ fn load(path: &Path) -> Option<Model> {
     }
 }
 
-fn build(model: &Model, path: &Path, case: Option<&str>) -> Option<Built> {
+fn build(model: &Model, path: &Path, case: Option<&str>) -> Option<Simulation> {
     let case = match case {
         Some(c) => c.to_string(),
         None => match model.load_cases.first() {
@@ -41,7 +41,7 @@ fn build(model: &Model, path: &Path, case: Option<&str>) -> Option<Built> {
             }
         },
     };
-    match clonk_model::build(model, &case) {
+    match clonk_sim::build(model, &case) {
         Ok(b) => Some(b),
         Err(e) => {
             eprintln!("error: {}: {e}", path.display());
@@ -77,7 +77,7 @@ pub fn run(path: &Path, case: &str, out_dir: &Path) -> anyhow::Result<Outcome> {
     let logged = !std::io::IsTerminal::is_terminal(&std::io::stderr());
     let wall0 = std::time::Instant::now();
     let mut next_line = 0.05;
-    let out = clonk_model::run::run_transient(&mut built, &init, &mut |t| {
+    let out = clonk_sim::run::run_transient(&mut built, &init, &mut |t| {
         bar.set_position((1000.0 * t / duration) as u64);
         bar.set_message(format!("{t:.4}"));
         let frac = t / duration;
@@ -191,7 +191,7 @@ fn write_h5(
     h5: &Path,
     model: &Model,
     path: &Path,
-    built: &Built,
+    built: &Simulation,
     out: &RunOutput,
     started: &str,
 ) -> anyhow::Result<()> {
@@ -318,7 +318,7 @@ pub fn eigen(path: &Path, case: Option<&str>, json: bool) -> anyhow::Result<Outc
             return Ok(Outcome::Failed);
         }
     };
-    let modes: Modes = match clonk_model::run::eigen(&built, &init) {
+    let modes: Modes = match clonk_sim::run::eigen(&built, &init) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("error: {}: {e}", path.display());

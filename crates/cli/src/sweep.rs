@@ -4,7 +4,7 @@
 //! Each grid point sets the swept parameters ([`clonk_model::params`]) on a
 //! copy of the checked model, builds the load case, finds its initial state
 //! and integrates it as `clonk simulate` does
-//! ([`clonk_model::run::run_until`]); the cases run in parallel (rayon,
+//! ([`clonk_sim::run::run_until`]); the cases run in parallel (rayon,
 //! through [`clonk_diagnose::sweep::run`]).
 //!
 //! Several load cases (`--case run8,run9,…`) make a first grid axis named
@@ -297,7 +297,7 @@ fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     };
     // Sensor names and units in channel order, from the unmodified model
     // (sensors are the model's, the same for every load case).
-    let sensors: Vec<(String, String)> = match clonk_model::build(&model, &cases[0]) {
+    let sensors: Vec<(String, String)> = match clonk_sim::build(&model, &cases[0]) {
         Ok(b) => b
             .sensors
             .iter()
@@ -366,12 +366,12 @@ fn case(
     for (n, v) in names.iter().zip(values) {
         clonk_model::params::set(&mut m, n, *v).map_err(|e| e.to_string())?;
     }
-    let mut built = clonk_model::build(&m, case).map_err(|e| e.to_string())?;
+    let mut built = clonk_sim::build(&m, case).map_err(|e| e.to_string())?;
     let init = built
         .initial_state()
         .map_err(|e| format!("initial state: {e}"))?;
     let t_end = duration.unwrap_or(built.duration).min(built.duration);
-    let out = clonk_model::run::run_until(&mut built, &init, t_end, &mut |_| {})
+    let out = clonk_sim::run::run_until(&mut built, &init, t_end, &mut |_| {})
         .map_err(|e| e.to_string())?;
     if let Some(f) = &out.failure {
         return Err(format!("solver stopped at t = {:.6} s: {}", f.t, f.reason));

@@ -1495,7 +1495,7 @@ fn m_norms(r: MatRef<'_, f64>, mr: MatRef<'_, f64>) -> Vec<f64> {
 ///
 /// The CSC product reads one X row per stored entry; the block product
 /// reads it once per block of 36 entries and keeps a 6 × 8 tile of Y in
-/// registers, so the same flops move about six times less memory. Built
+/// registers, so the same flops move about six times less memory. Simulation
 /// from a CSC matrix with both triangles stored (K and M as the assembly
 /// and the constraint reduction give them); any dimension divisible by 6
 /// works (entries are grouped by index / 6, absent ones are zeros).

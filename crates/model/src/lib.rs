@@ -14,20 +14,15 @@
 //! assert!((si - 1.65e-3).abs() < 1e-18);
 //! ```
 
-pub mod build;
-pub mod component;
 pub mod diag;
 pub mod gruebler;
 pub mod model;
 pub mod params;
 pub mod quantity;
-pub mod run;
 pub mod spec;
-pub mod superelement;
 pub mod units;
 pub mod validate;
 
-pub use build::{build, BuildError, Built};
 pub use diag::{Diagnostic, LoadError};
 pub use gruebler::Bookkeeping;
 pub use model::Model;

@@ -450,9 +450,9 @@ pub struct IntegratorSettings {
     pub step: Option<f64>,
     pub max_step: Option<f64>,
     pub tolerance: f64,
-    /// Newton stopping tolerance relative to the step's displacement
-    /// (`clonk_mbd::IntegratorOptions::newton_tol`).
-    pub newton_tol: f64,
+    /// Newton stopping tolerance relative to the step's displacement;
+    /// `None`: the integrator's default.
+    pub newton_tol: Option<f64>,
     pub mode: StepMode,
 }
 
@@ -463,7 +463,7 @@ impl Default for IntegratorSettings {
             step: None,
             max_step: None,
             tolerance: 1e-6,
-            newton_tol: clonk_mbd::IntegratorOptions::default().newton_tol,
+            newton_tol: None,
             mode: StepMode::Adaptive,
         }
     }

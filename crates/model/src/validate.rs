@@ -1465,7 +1465,7 @@ impl Validator {
                             format!("newton_tol must lie in (0, 1), got {t}"),
                         );
                     }
-                    integ.newton_tol = t;
+                    integ.newton_tol = Some(t);
                 }
                 if let Some(m) = &is.mode {
                     integ.mode = match m.get_ref().as_str() {

@@ -38,9 +38,9 @@ fn pendulum_has_one_dof() {
     assert_eq!(b.dof, Some(1));
 }
 
-/// A four-bar linkage has one degree of freedom. Built as a spatial
+/// A four-bar linkage has one degree of freedom. Simulation as a spatial
 /// R-S-U-R chain, Gruebler–Kutzbach counts it right: 6·3 − (5 + 3 + 4 + 5)
-/// = 1. Built from four revolutes with parallel axes, the spatial count is
+/// = 1. Simulation from four revolutes with parallel axes, the spatial count is
 /// 6·3 − 4·5 = −2, while the planar count is 3·3 − 4·2 = 1: three of the
 /// twenty equations are redundant (the out-of-plane ones repeat around the
 /// loop), and the bookkeeping says so instead of reporting a locked

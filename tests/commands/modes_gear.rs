@@ -11,32 +11,9 @@
 //!   ε_β 1.097, c′ 12.31, c_γα 15.39 N/(mm·µm); tolerance 1e-3 relative
 //!   (the file rounds the tips to 0.01 mm, which moves them < 0.1 %).
 
-use std::path::{Path, PathBuf};
+use crate::support::*;
+
 use std::process::Command;
-
-fn clonk() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_clonk"))
-}
-
-fn repo() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("clonk_cli_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(cmd: &mut Command) -> (i32, String, String) {
-    let out = cmd.output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 #[test]
 fn tube_mesh_then_modes_gives_the_torsional_frequency() {

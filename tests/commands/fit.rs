@@ -7,12 +7,14 @@
 //! frequencies, damping ratios, shape magnitudes) must return it within
 //! 1 % (issue 7 item 2), and the updated file must keep every other line.
 
+use crate::support::*;
+
 use std::path::PathBuf;
 use std::process::Command;
 
 #[test]
 fn recovers_driveshaft_stiffness_from_table3() {
-    let repo = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let base = std::fs::read_to_string(repo.join("models/clunk_rig_case1.toml")).unwrap();
     let k23 = 21088.2;
     let old = "stiffness = { value = \"21088.2 N m/rad\"";
@@ -24,7 +26,7 @@ fn recovers_driveshaft_stiffness_from_table3() {
     let model = dir.join("perturbed.toml");
     std::fs::write(&model, &perturbed).unwrap();
     let out = dir.join("updated.toml");
-    let o = Command::new(env!("CARGO_BIN_EXE_clonk"))
+    let o = clonk()
         .current_dir(&repo)
         .arg("fit")
         .arg(&model)
@@ -71,7 +73,7 @@ fn recovers_driveshaft_stiffness_from_table3() {
 /// the residual vanishes at the reference value).
 #[test]
 fn recovers_driveshaft_stiffness_from_a_recording() {
-    let repo = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let base = std::fs::read_to_string(repo.join("models/clunk_rig_case2.toml")).unwrap();
     let i = base.find("name = \"run10\"").unwrap();
     let d = "duration = { value = \"2.0 s\"";

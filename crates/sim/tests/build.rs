@@ -75,9 +75,9 @@ duration = "0.1 s"
     )
     .unwrap();
     let m = clonk_model::load(&p).unwrap();
-    let b = clonk_model::build(&m, "free").unwrap();
+    let b = clonk_sim::build(&m, "free").unwrap();
     let init = b.initial_state().unwrap();
-    let modes = clonk_model::run::eigen(&b, &init).unwrap();
+    let modes = clonk_sim::run::eigen(&b, &init).unwrap();
     let (j1, j2, k, k2) = (0.2f64, 0.5f64, 1000.0f64, 3000.0f64);
     let bb = k / j1 + (k + k2) / j2;
     let det = (k * (k + k2) - k * k) / (j1 * j2);
@@ -115,7 +115,7 @@ fn driveline_tubes_need_their_superelement_files() {
     let have = ["front", "middle", "rear"]
         .iter()
         .all(|t| repo().join(format!("meshes/{t}_tube.se.h5")).exists());
-    match clonk_model::build(&m, "tip_in") {
+    match clonk_sim::build(&m, "tip_in") {
         Ok(b) => {
             assert!(have, "built without the superelement files");
             let modes: Vec<usize> = b.flexible.iter().map(|f| f.modes).collect();
@@ -156,6 +156,6 @@ fn driveline_tubes_need_their_superelement_files() {
 #[test]
 fn unknown_case_lists_the_cases() {
     let m = clonk_model::load(&repo().join("models/clunk_rig_case1.toml")).unwrap();
-    let e = clonk_model::build(&m, "run99").unwrap_err().to_string();
+    let e = clonk_sim::build(&m, "run99").unwrap_err().to_string();
     assert!(e.contains("run99") && e.contains("run4"), "{e}");
 }

@@ -10,7 +10,7 @@ use clonk_fem::mesh::MeshError;
 use clonk_fem::modal::{tie_interfaces, Interface, ModalError};
 use clonk_fem::{ShellModel, ShellSection};
 
-use crate::model::Component;
+use clonk_model::model::Component;
 
 /// A component ready for modal analysis or reduction.
 #[derive(Debug)]

@@ -17,7 +17,7 @@ fn main() {
     }
     let n_show: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(15);
     let m = clonk_model::load(std::path::Path::new(&args[1])).unwrap_or_else(|e| panic!("{e}"));
-    let b = clonk_model::build(&m, &args[2]).unwrap_or_else(|e| panic!("{e}"));
+    let b = clonk_sim::build(&m, &args[2]).unwrap_or_else(|e| panic!("{e}"));
     let init = b.initial_state().unwrap_or_else(|e| panic!("{e}"));
     let sys = &b.system;
     let s = sys.sizes();

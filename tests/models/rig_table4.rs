@@ -16,14 +16,10 @@
 //! The paper's D(1) impacts are "spaced at around 0.15 s": checked here
 //! against the gap between the first two impacts of run 10 at 2°.
 
+use crate::support::*;
+
 use clonk_diagnose::impact::solution_type;
 use clonk_diagnose::sweep::SweepTable;
-use std::path::PathBuf;
-use std::process::Command;
-
-fn repo() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
 
 const R3: f64 = 0.0325607;
 
@@ -33,7 +29,7 @@ fn table4_cells_run8_and_run10() {
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("cells.h5");
     let lash = |deg: f64| R3 * deg.to_radians();
-    let o = Command::new(env!("CARGO_BIN_EXE_clonk"))
+    let o = clonk()
         .current_dir(repo())
         .args([
             "sweep",

@@ -12,15 +12,16 @@
 //! under Fig. 10) — ours does too, so run 4 is asserted against the
 //! paper's simulation, the other twelve against the measured column.
 
-use std::path::PathBuf;
+use crate::support::*;
 
 fn clunks(case: u8, run: usize) -> bool {
-    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models"))
+    let p = repo()
+        .join("models")
         .join(format!("clunk_rig_case{case}.toml"));
     let m = clonk_model::load(&p).unwrap();
-    let mut b = clonk_model::build(&m, &format!("run{run}")).unwrap();
+    let mut b = clonk_sim::build(&m, &format!("run{run}")).unwrap();
     let init = b.initial_state().unwrap();
-    let out = clonk_model::run::run_until(&mut b, &init, 0.6, &mut |_| {}).unwrap();
+    let out = clonk_sim::run::run_until(&mut b, &init, 0.6, &mut |_| {}).unwrap();
     assert!(out.failure.is_none());
     out.impacts() > 0
 }

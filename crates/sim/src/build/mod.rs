@@ -22,13 +22,8 @@
 //!   superelement node (it moves and turns with the node's deformation);
 //!   other markers and plain part references sit on the floating frame.
 //!
-//! Sensors are read from `(t, q, v, v̇)` by [`Built::read_sensors_into`].
+//! Sensors are read from `(t, q, v, v̇)` by [`Simulation::read_sensors_into`].
 
-use crate::model::{
-    ForceKind, GearPair, InitialState, Law, MarkerRef, Model, SensorQuantity, SensorTarget,
-    StepMode,
-};
-use crate::spec::JointKind as FileJointKind;
 use clonk_gear::{
     ContactLaw, GearMesh, GearPairElement, GearPairGeometry, GearSide, MeshFriction, MeshOutput,
     MeshStiffness, StiffnessVariation,
@@ -45,6 +40,11 @@ use clonk_mbd::{
     StepControl, System, Wrench,
 };
 use clonk_mbd::{Dae, DaePoint};
+use clonk_model::model::{
+    ForceKind, GearPair, InitialState, Law, MarkerRef, Model, SensorQuantity, SensorTarget,
+    StepMode,
+};
+use clonk_model::spec::JointKind as FileJointKind;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -79,7 +79,7 @@ pub enum BuildError {
     #[error("{at}: component `{component}`: {reason}")]
     Superelement {
         /// The `[[component]]` entry in the model file.
-        at: crate::model::Location,
+        at: clonk_model::model::Location,
         component: String,
         reason: String,
     },
@@ -347,7 +347,7 @@ pub struct InitialValues {
 
 /// A built model: the multibody system, its sensors, and the load case.
 #[derive(Debug)]
-pub struct Built {
+pub struct Simulation {
     /// The multibody system.
     pub system: System,
     /// Model joints in model order.
@@ -381,13 +381,13 @@ fn v3(a: [f64; 3]) -> V3 {
     V3::new(a[0], a[1], a[2])
 }
 
-fn m3(a: &crate::model::Mat3) -> M3 {
+fn m3(a: &clonk_model::model::Mat3) -> M3 {
     M3::new(
         a[0][0], a[0][1], a[0][2], a[1][0], a[1][1], a[1][2], a[2][0], a[2][1], a[2][2],
     )
 }
 
-fn quat_of(r: &crate::model::Mat3) -> Quat {
+fn quat_of(r: &clonk_model::model::Mat3) -> Quat {
     Quat::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m3(r)))
 }
 
@@ -491,7 +491,7 @@ impl Ctx<'_> {
 
     /// World position of a model marker reference.
     fn point(&self, m: MarkerRef) -> V3 {
-        v3(crate::validate::marker_world(&self.model.parts, m))
+        v3(clonk_model::validate::marker_world(&self.model.parts, m))
     }
 
     /// World orientation of a model marker reference (the part's, composed
@@ -622,7 +622,7 @@ pub fn load_superelement(
 }
 
 /// Builds the system of `model` for load case `case`.
-pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
+pub fn build(model: &Model, case: &str) -> Result<Simulation, BuildError> {
     let lc = model
         .load_case(case)
         .ok_or_else(|| BuildError::UnknownCase {
@@ -1160,10 +1160,12 @@ pub fn build(model: &Model, case: &str) -> Result<Built, BuildError> {
         rho_inf: is.rho_inf,
         h,
         control,
-        newton_tol: is.newton_tol,
+        newton_tol: is
+            .newton_tol
+            .unwrap_or(IntegratorOptions::default().newton_tol),
         ..IntegratorOptions::default()
     };
-    Ok(Built {
+    Ok(Simulation {
         system: cx.sys,
         joints,
         sensors,
@@ -1290,7 +1292,7 @@ fn quantity_name(q: SensorQuantity) -> (&'static str, &'static str) {
     }
 }
 
-impl Built {
+impl Simulation {
     /// Marker states of a marker list.
     fn states(&self, ms: &[MarkerId], q: &[f64], v: &[f64], out: &mut [MarkerState]) {
         for (k, m) in ms.iter().enumerate() {
@@ -1565,7 +1567,7 @@ impl Built {
     }
 }
 
-impl Built {
+impl Simulation {
     /// Velocities of steady motion at the prescribed joint speeds: the
     /// joint speeds and a zero rate of every gear mesh are rows that `v`
     /// must meet, the joints hold exactly, and every elastic force element

@@ -6,28 +6,7 @@
 //! clonk_cms::io with the mass the command printed, and bad input must
 //! exit with status 2 naming the file.
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn clonk() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_clonk"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("clonk_cli_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(cmd: &mut Command) -> (i32, String, String) {
-    let out = cmd.output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use crate::support::*;
 
 #[test]
 fn tube_mesh_then_reduce_writes_a_superelement() {

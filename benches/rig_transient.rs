@@ -6,7 +6,7 @@
 //! static initial state and integrates to 2 s, i.e. the work of one cell of
 //! the Table 4 sweep (`clonk sweep`), without the process start and the
 //! HDF5 write.
-use clonk_model::run::run_transient;
+use clonk_sim::run::run_transient;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::path::PathBuf;
 
@@ -20,7 +20,7 @@ fn rig_transient(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("case2_run9_2s", |b| {
         b.iter(|| {
-            let mut built = clonk_model::build(&model, "run9").expect("build");
+            let mut built = clonk_sim::build(&model, "run9").expect("build");
             let init = built.initial_state().expect("initial state");
             let out = run_transient(&mut built, &init, &mut |_| {}).expect("transient");
             assert!(out.failure.is_none(), "solver stopped: {:?}", out.failure);

@@ -11,12 +11,10 @@
 //! bodies, 4 revolute joints, the lash mesh closed by the static torque —
 //! linearised by clonk-mbd reproduces them.
 
-#![allow(clippy::needless_range_loop)]
-
-use std::path::PathBuf;
+use crate::support::*;
 
 fn model(name: &str) -> clonk_model::Model {
-    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models")).join(name);
+    let p = repo().join("models").join(name);
     clonk_model::load(&p).unwrap()
 }
 
@@ -32,9 +30,9 @@ const PHI: [[f64; 4]; 4] = [
 #[test]
 fn case1_reproduces_table3() {
     let m = model("clunk_rig_case1.toml");
-    let b = clonk_model::build(&m, "modal").unwrap();
+    let b = clonk_sim::build(&m, "modal").unwrap();
     let init = b.initial_state().unwrap();
-    let modes = clonk_model::run::eigen(&b, &init).unwrap();
+    let modes = clonk_sim::run::eigen(&b, &init).unwrap();
     assert_eq!(modes.n_dof, 4);
     assert_eq!(modes.modes.len(), 4);
     for (k, md) in modes.modes.iter().enumerate() {
@@ -65,9 +63,9 @@ fn case1_reproduces_table3() {
 #[test]
 fn case2_mode1_is_2_97_hz() {
     let m = model("clunk_rig_case2.toml");
-    let b = clonk_model::build(&m, "modal").unwrap();
+    let b = clonk_sim::build(&m, "modal").unwrap();
     let init = b.initial_state().unwrap();
-    let modes = clonk_model::run::eigen(&b, &init).unwrap();
+    let modes = clonk_sim::run::eigen(&b, &init).unwrap();
     println!("case 2 mode 1: {:.4} Hz", modes.modes[0].frequency);
     assert!((modes.modes[0].frequency / 2.97 - 1.0).abs() < 0.02);
 }

@@ -9,16 +9,13 @@
 //! shards 0/2 and 1/2 equals the unsharded sweep bit for bit
 //! (docs/sweep/README.md).
 
+use crate::support::*;
+
 use clonk_diagnose::sweep::SweepTable;
 use std::path::PathBuf;
-use std::process::Command;
-
-fn repo() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
 
 fn sweep(out: &PathBuf, shard: Option<&str>) {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_clonk"));
+    let mut c = clonk();
     c.current_dir(repo()).args([
         "sweep",
         "models/clunk_rig_case2.toml",
@@ -64,7 +61,7 @@ fn lash_sweep_impacts_and_shard_merge() {
     sweep(&s0, Some("0/2"));
     sweep(&s1, Some("1/2"));
     let merged = dir.join("merged.h5");
-    let o = Command::new(env!("CARGO_BIN_EXE_clonk"))
+    let o = clonk()
         .args(["sweep", "merge"])
         .arg(&s0)
         .arg(&s1)

@@ -36,7 +36,7 @@ use clonk_fem::eigen::Want;
 use clonk_fem::{Material, ShellModel, ShellSection};
 use clonk_mbd::rotation::{Quat, V3};
 use clonk_mbd::{Dae, DaePoint, FlexBodyId};
-use clonk_model::build::Built;
+use clonk_sim::build::Simulation;
 
 const L: f64 = 0.589;
 
@@ -195,7 +195,7 @@ integrator = {{ rho_inf = 0.8, max_step = "0.02 ms", tolerance = 1e-6 }}
 /// Torsional natural frequencies (Hz) of the built system at its initial
 /// state: modes whose `end_b` node turns about the tube axis with no other
 /// motion of the node.
-fn torsional_hz(built: &mut Built) -> Vec<f64> {
+fn torsional_hz(built: &mut Simulation) -> Vec<f64> {
     let b = FlexBodyId(0);
     let tip = built
         .system
@@ -268,7 +268,7 @@ fn flexible_tube_from_model_file_clamped_and_on_a_hub() {
     )
     .unwrap();
     let model = clonk_model::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    let mut built = clonk_model::build(&model, "modal").unwrap();
+    let mut built = clonk_sim::build(&model, "modal").unwrap();
     assert_eq!(built.flexible.len(), 1);
     assert_eq!(built.flexible[0].modes, tube.nq);
     assert_eq!(built.system.sizes().n_v, 6 + tube.nq);
@@ -298,7 +298,7 @@ fn flexible_tube_from_model_file_clamped_and_on_a_hub() {
     )
     .unwrap();
     let model = clonk_model::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    let mut built = clonk_model::build(&model, "spin").unwrap();
+    let mut built = clonk_sim::build(&model, "spin").unwrap();
     let fh = torsional_hz(&mut built);
     // tan x = −ratio x on (π/2, π), by bisection.
     let (mut lo, mut hi) = (std::f64::consts::FRAC_PI_2 + 1e-12, std::f64::consts::PI);
@@ -322,9 +322,9 @@ fn flexible_tube_from_model_file_clamped_and_on_a_hub() {
     assert!(e2.abs() < 5e-3, "hub–tube torsion off by {e2:e}");
 
     // 3. A 20 ms transient.
-    let mut built = clonk_model::build(&model, "spin").unwrap();
+    let mut built = clonk_sim::build(&model, "spin").unwrap();
     let init = built.initial_state().unwrap();
-    let out = clonk_model::run::run_until(&mut built, &init, 0.02, &mut |_| {}).unwrap();
+    let out = clonk_sim::run::run_until(&mut built, &init, 0.02, &mut |_| {}).unwrap();
     assert!(out.failure.is_none(), "{:?}", out.failure);
     let s = out.stats;
     let (q, v) = {
@@ -374,7 +374,7 @@ fn missing_superelement_file_is_a_clear_error() {
         .unwrap();
     std::fs::write(&path, text).unwrap();
     let model = clonk_model::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    let e = clonk_model::build(&model, "modal").unwrap_err().to_string();
+    let e = clonk_sim::build(&model, "modal").unwrap_err().to_string();
     eprintln!("{e}");
     assert!(e.starts_with(&format!("{}:{line}:", path.display())), "{e}");
     assert!(

@@ -6,7 +6,7 @@
 //! and the gear contact states after each chunk. A solver failure keeps
 //! every sample so far and is reported with its time and reason.
 
-use crate::build::{BuildError, Built, InitialValues};
+use crate::build::{BuildError, InitialValues, Simulation};
 use clonk_gear::ContactState;
 use clonk_mbd::{Dae, DaePoint, GenAlpha, SolverStats};
 
@@ -28,13 +28,37 @@ pub struct Event {
     pub flank: &'static str,
 }
 
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunStatus {
+    /// It reached the end time.
+    Complete,
+    /// The solver stopped before the end.
+    Failed,
+    /// The user stopped it (a signal) before the end.
+    Interrupted,
+}
+
+impl RunStatus {
+    /// The run file's `status` attribute.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RunStatus::Complete => "complete",
+            RunStatus::Failed => "failed",
+            RunStatus::Interrupted => "interrupted",
+        }
+    }
+}
+
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunFailure {
     /// Time reached \[s\].
     pub t: f64,
-    /// The solver's message.
+    /// The solver's message, or what interrupted the run.
     pub reason: String,
+    /// [`RunStatus::Failed`] or [`RunStatus::Interrupted`].
+    pub status: RunStatus,
 }
 
 /// A transient's output.
@@ -57,12 +81,18 @@ pub struct RunOutput {
 }
 
 impl RunOutput {
+    /// How the run ended.
+    pub fn status(&self) -> RunStatus {
+        self.failure
+            .as_ref()
+            .map_or(RunStatus::Complete, |f| f.status)
+    }
     /// Number of impacts of all gear pairs.
     pub fn impacts(&self) -> usize {
         self.events.iter().filter(|e| e.kind == "impact").count()
     }
     /// A channel by position of sensor `name` in `built`.
-    pub fn channel<'a>(&'a self, built: &Built, name: &str) -> Option<&'a [f64]> {
+    pub fn channel<'a>(&'a self, built: &Simulation, name: &str) -> Option<&'a [f64]> {
         let k = built.sensors.iter().position(|s| s.name == name)?;
         Some(&self.channels[k])
     }
@@ -71,7 +101,7 @@ impl RunOutput {
 /// Integrates the load case of `built` from `init` to its duration.
 /// `progress(t)` is called after each output sample.
 pub fn run_transient(
-    built: &mut Built,
+    built: &mut Simulation,
     init: &InitialValues,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunOutput, BuildError> {
@@ -80,7 +110,7 @@ pub fn run_transient(
 
 /// As [`run_transient`], to `t_end` instead of the case's duration.
 pub fn run_until(
-    built: &mut Built,
+    built: &mut Simulation,
     init: &InitialValues,
     t_end: f64,
     progress: &mut dyn FnMut(f64),
@@ -109,7 +139,7 @@ pub fn run_until(
     let mut phi = vec![0.0; built.system.sizes().n_c];
     let mut states: Vec<ContactState> = Vec::new();
     let mut last_rate: Vec<f64> = Vec::new();
-    let mut sample = |built: &Built, gen: &GenAlpha, out: &mut RunOutput| {
+    let mut sample = |built: &Simulation, gen: &GenAlpha, out: &mut RunOutput| {
         let s = gen.state();
         built.read_sensors_into(s.t, s.q, s.v, s.vdot, &mut vals);
         out.time.push(s.t);
@@ -161,6 +191,7 @@ pub fn run_until(
             out.failure = Some(RunFailure {
                 t: gen.state().t,
                 reason: e.to_string(),
+                status: RunStatus::Failed,
             });
             break;
         }
@@ -201,7 +232,7 @@ pub struct Modes {
 
 /// Linearises about the initial state (normally the static equilibrium)
 /// and expresses the shapes in the joint coordinates.
-pub fn eigen(built: &Built, init: &InitialValues) -> Result<Modes, BuildError> {
+pub fn eigen(built: &Simulation, init: &InitialValues) -> Result<Modes, BuildError> {
     let n = built.system.sizes();
     let vdot = vec![0.0; n.n_v];
     let x = DaePoint {

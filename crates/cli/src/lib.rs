@@ -1,4 +1,5 @@
-//! `clonk`: flexible multibody dynamics for driveline clunk and clonk.
+//! The `clonk` command line: argument parsing, calls into the library
+//! crates, and printing. No physics and no file formats live here.
 //!
 //! Exit codes: 0 success, 1 a run failed, 2 bad input.
 
@@ -192,7 +193,8 @@ pub enum Outcome {
     BadInput,
 }
 
-fn main() -> ExitCode {
+/// Runs the command line of this process and returns its exit code.
+pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Check { model } => check::run(&model),

@@ -5,16 +5,7 @@
 //! (Case 2 Run 9 clunks: the run log has an impact); the run file follows
 //! docs/hdf5-schema.md (kind `run`, time to the case duration, 2 s).
 
-use std::path::Path;
-use std::process::Command;
-
-fn clonk() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_clonk"))
-}
-
-fn repo() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
+use crate::support::*;
 
 #[test]
 fn eigen_json_gives_table3_mode1() {

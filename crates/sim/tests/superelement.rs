@@ -1,5 +1,5 @@
 //! A Craig–Bampton superelement as floating-frame modal data
-//! (`clonk_model::superelement::modal_body_data`), checked against the
+//! (`clonk_sim::superelement::modal_body_data`), checked against the
 //! shell model it came from.
 //!
 //! Component: a coarse steel tube (clonk_fem::mesh::tube, r = 38.62 mm,
@@ -34,7 +34,7 @@ use clonk_cms::{add_ring_interface, reduce, ModeSelection, ReduceOptions, Supere
 use clonk_fem::{Assembly, Material, ShellModel, ShellSection};
 use clonk_mbd::rotation::{Quat, V3};
 use clonk_mbd::{Dae, DaePoint, FlexibleBody, MatrixFactors, Stamp, System};
-use clonk_model::superelement::{modal_body_data, SuperelementError};
+use clonk_sim::superelement::{modal_body_data, SuperelementError};
 
 const NQ: usize = 12;
 

@@ -1,16 +1,7 @@
 //! `clonk check` end to end: output and exit codes (DESIGN.md: 0 valid,
 //! 2 invalid). Reference for the count: seed 001 section 2, 247 DOF.
 
-use std::path::Path;
-use std::process::Command;
-
-fn clonk() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_clonk"))
-}
-
-fn repo() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
+use crate::support::*;
 
 #[test]
 fn driveline_prints_247_and_exits_0() {

@@ -26,10 +26,10 @@ fn main() {
     let mut agree = 0;
     for (run, case, paper) in table {
         let m = clonk_model::load(&root.join(format!("clunk_rig_case{case}.toml"))).unwrap();
-        let mut b = clonk_model::build(&m, &format!("run{run}")).unwrap();
+        let mut b = clonk_sim::build(&m, &format!("run{run}")).unwrap();
         let init = b.initial_state().unwrap();
         let t = t_end.unwrap_or(b.duration);
-        let out = clonk_model::run::run_until(&mut b, &init, t, &mut |_| {}).unwrap();
+        let out = clonk_sim::run::run_until(&mut b, &init, t, &mut |_| {}).unwrap();
         let f = out.channel(&b, "mesh_force").unwrap();
         let fmin = f.iter().fold(f64::INFINITY, |a, &x| a.min(x.abs()));
         let clunk = if out.impacts() > 0 { 'Y' } else { 'N' };

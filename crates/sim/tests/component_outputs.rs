@@ -18,7 +18,7 @@
 
 use std::path::{Path, PathBuf};
 
-use clonk_model::component::shell_model;
+use clonk_sim::component::shell_model;
 
 const R: f64 = 0.03862;
 const L: f64 = 0.589;

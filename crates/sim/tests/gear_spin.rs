@@ -17,8 +17,9 @@
 //! Both mesh rates ẋ vanish (10⁻⁸ of the pitch-line speed; the sweeps stop
 //! at 10⁻⁹).
 
-use clonk_model::build::InitialValues;
-use clonk_model::{Built, Model};
+use clonk_model::Model;
+use clonk_sim::build::InitialValues;
+use clonk_sim::Simulation;
 use std::path::PathBuf;
 
 fn repo() -> PathBuf {
@@ -27,20 +28,20 @@ fn repo() -> PathBuf {
 
 /// The model `text`, written to a scratch file `NAME.toml`, built for its
 /// load case `run`, with its initial state.
-fn assembled(name: &str, text: &str) -> (Model, Built, InitialValues) {
+fn assembled(name: &str, text: &str) -> (Model, Simulation, InitialValues) {
     let dir = std::env::temp_dir().join(format!("clonk_{name}_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, text).unwrap();
     let m = clonk_model::load(&p).unwrap_or_else(|e| panic!("{e}"));
-    let b = clonk_model::build(&m, "run").unwrap_or_else(|e| panic!("{e}"));
+    let b = clonk_sim::build(&m, "run").unwrap_or_else(|e| panic!("{e}"));
     let init = b.initial_state().unwrap();
     std::fs::remove_dir_all(&dir).ok();
     (m, b, init)
 }
 
 /// Rate of the joint `name` in the initial state (rad/s).
-fn rate(m: &Model, b: &Built, init: &InitialValues, name: &str) -> f64 {
+fn rate(m: &Model, b: &Simulation, init: &InitialValues, name: &str) -> f64 {
     let j = m.joints.iter().position(|j| j.name == name).unwrap();
     b.joint_rate(j, &init.q, &init.v)
 }
