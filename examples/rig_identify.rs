@@ -19,7 +19,7 @@
 //! 5. μ_k of eq. 3 from the Table 1 friction torques over the ring torque
 //!    n |T1|.
 //!
-//! Run: `cargo run -p clonk-model --example rig_identify --release`.
+//! Run: `cargo run --example rig_identify --release`.
 
 use nalgebra::{DMatrix, DVector, Matrix4, SymmetricEigen, Vector4};
 

@@ -1,7 +1,7 @@
 //! Seed 000 Table 1: the clunk yes/no of the 13 mass-release runs, with the
 //! built rig models (`models/clunk_rig_case1.toml`, `clunk_rig_case2.toml`).
 //!
-//! Run: `cargo run -p clonk-model --example rig_table1 --profile test [T_END]`.
+//! Run: `cargo run --example rig_table1 --profile test [T_END]`.
 
 use std::path::PathBuf;
 

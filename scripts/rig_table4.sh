@@ -3,7 +3,7 @@
 # Case 2 runs 8-13 (load-case axis) and the five lashes 2-10 degrees of
 # pinion rotation (backlash = r3 * lash, r3 = 0.0325607 m of
 # models/clunk_rig_case2.toml), timed, then compared cell by cell with the
-# paper by crates/cli/examples/rig_table4.rs.
+# paper by examples/rig_table4.rs.
 #
 # Run from the repository root: scripts/rig_table4.sh [OUT.h5]
 # RAYON_NUM_THREADS sets the worker count (default: all cores).

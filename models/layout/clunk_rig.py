@@ -4,12 +4,12 @@
 Edit this script, then run it from the repository root:
     python3 models/layout/clunk_rig.py
 The identified values below come from
-`cargo run -p clonk-model --example rig_identify` (see models/README.md).
+`cargo run --example rig_identify` (see models/README.md).
 """
 
 import math
 
-# --- identified (crates/model/examples/rig_identify.rs) -------------------
+# --- identified (examples/rig_identify.rs) -------------------
 ARM = 0.8838          # lever arm of the masses, m (Table 1 least squares)
 DJ1 = 4.1440          # plate inertia m_p a^2, kg m^2 (Table 1 static torques)
 J1_CASE1 = 9.16824    # kg m^2
@@ -54,7 +54,7 @@ TABLE1 = [
     (13, 2, 32.6, -334.5, -55, 127, 5.08, "Y"),
 ]
 
-ID = "derived: crates/model/examples/rig_identify.rs fit to seed 000 table 3"
+ID = "derived: examples/rig_identify.rs fit to seed 000 table 3"
 
 
 def part(name, desc, j, mass, x, prov_j, prov_m):
@@ -94,7 +94,7 @@ def write(case):
 name = "clunk_rig_case{case}"
 description = "Seed 000 driveline clunk rig, Case {case} ({'with' if case == 1 else 'without'} steel plates): four bodies, lash at the final drive, dry friction, mass release"
 notes = "Gravity is left out: the weights of the torsion bar, plates and added masses enter as the applied torques of table 1."
-provenance = "seed 000 eq. 1-6, tables 1-3; parameters identified by crates/model/examples/rig_identify.rs"
+provenance = "seed 000 eq. 1-6, tables 1-3; parameters identified by examples/rig_identify.rs"
 
 [[part]]
 name = "ground"

@@ -3,7 +3,7 @@
 
 Masses and inertias: seed 001 Table 1. Constraints: seed 001 Table 2.
 Tube modes, backlash and tube angles: seed 001 Table 3. Tube lengths: the
-data sheet (../../shared/reference/driveline-data.md, L from mass). The
+data sheet derivation of models/README.md (L from mass). The
 layout (where parts sit) is an assumption the paper leaves open; this
 script is its one place: change a rule here and rerun it.
 

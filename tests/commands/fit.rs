@@ -2,7 +2,7 @@
 //!
 //! Reference: models/clunk_rig_case1.toml holds k23 = 21088.2 N m/rad,
 //! identified from seed 000 Table 3 (Gurm et al., SAE 2007-01-2233) by
-//! crates/model/examples/rig_identify.rs. Perturbing k23 by +20 % and
+//! examples/rig_identify.rs. Perturbing k23 by +20 % and
 //! fitting it alone to the Table 3 targets (models/targets/rig_table3.toml:
 //! frequencies, damping ratios, shape magnitudes) must return it within
 //! 1 % (issue 7 item 2), and the updated file must keep every other line.
@@ -54,15 +54,21 @@ fn recovers_driveshaft_stiffness_from_table3() {
         (k / k23 - 1.0).abs() < 0.01,
         "k23 fitted {k}, reference {k23}"
     );
-    // Every other line kept; one line changed plus the provenance note.
+    // Every other line kept byte for byte; the one changed line carries
+    // the new value and a provenance naming the fit and the old value.
     let text = std::fs::read_to_string(&out).unwrap();
-    let changed = base
+    let changed: Vec<(&str, &str)> = perturbed
         .lines()
         .zip(text.lines())
         .filter(|(a, b)| a != b)
-        .count();
-    assert_eq!(changed, 1);
-    assert!(text.contains("# fitted by clonk fit "), "{text}");
+        .collect();
+    assert_eq!(changed.len(), 1, "{changed:?}");
+    assert_eq!(perturbed.lines().count(), text.lines().count());
+    let line = changed[0].1;
+    assert!(
+        line.contains("fitted by clonk fit ") && line.contains("was 25305.84 N m/rad"),
+        "{line}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

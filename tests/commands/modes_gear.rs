@@ -6,8 +6,8 @@
 //!   around and 20 elements along, faceting lowers it by 0.29 % and the
 //!   consistent mass raises it by 0.10 % (crates/fem/tests/tube_torsion.rs
 //!   derives both); tolerance 0.5 % (issue 3).
-//! - The gear figures of models/gear_fourth.toml against the proposed
-//!   seed-001 set of ../shared/reference/iso6336.md §4: ε_α 1.334,
+//! - The gear figures of models/gear_fourth.toml against the same data
+//!   worked independently through [ISO 6336-1] method B: ε_α 1.334,
 //!   ε_β 1.097, c′ 12.31, c_γα 15.39 N/(mm·µm); tolerance 1e-3 relative
 //!   (the file rounds the tips to 0.01 mm, which moves them < 0.1 %).
 

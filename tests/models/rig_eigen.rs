@@ -6,7 +6,7 @@
 //! Tolerances are issue 7's acceptance: frequencies within 2 %, damping
 //! ratios within 10 %, mode-shape magnitudes within 0.05 (the table prints
 //! two digits). The parameters were identified from these very tables
-//! (crates/model/examples/rig_identify.rs, an undamped 4×4 model with modal
+//! (examples/rig_identify.rs, an undamped 4×4 model with modal
 //! damping); this test checks that the built 3-D multibody system — 4
 //! bodies, 4 revolute joints, the lash mesh closed by the static torque —
 //! linearised by clonk-mbd reproduces them.

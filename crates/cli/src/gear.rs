@@ -4,10 +4,8 @@
 use std::path::Path;
 
 use clonk_gear::{
-    write_stiffness_csv, GearPairGeometry, GearReport, MeshStiffness, StiffnessCurve,
-    StiffnessVariation,
+    write_stiffness_csv, GearReport, MeshStiffness, StiffnessCurve, StiffnessVariation,
 };
-use clonk_model::model::GearPair;
 
 use crate::Outcome;
 use clonk_h5::write_atomic;
@@ -17,35 +15,6 @@ pub struct GearArgs<'a> {
     pub json: bool,
     pub curve: Option<&'a Path>,
     pub samples: usize,
-}
-
-/// The ISO geometry of a gear pair from the model's data; names the first
-/// missing key.
-pub fn geometry(pair: &GearPair) -> Result<GearPairGeometry, String> {
-    let d = &pair.data;
-    let need = |key: &str| {
-        format!(
-            "{}: gear pair `{}` has no `{key}`, which ISO 6336 needs (a pair given by `radii` is a constant-stiffness lash mesh and has no ISO figures)",
-            pair.source.display(),
-            pair.name
-        )
-    };
-    let def = GearPairGeometry::default();
-    Ok(GearPairGeometry {
-        teeth: d.teeth.ok_or_else(|| need("teeth"))?,
-        normal_module: d.normal_module.ok_or_else(|| need("normal_module"))?,
-        pressure_angle: d.pressure_angle.ok_or_else(|| need("pressure_angle"))?,
-        helix_angle: d.helix_angle.unwrap_or(0.0),
-        profile_shift: d.profile_shift.unwrap_or([0.0, 0.0]),
-        face_width: d.face_width.ok_or_else(|| need("face_width"))?,
-        centre_distance: d.centre_distance,
-        tip_diameter: d.tip_diameter,
-        dedendum: d.dedendum.unwrap_or(def.dedendum),
-        web_ratio: d.web_ratio.unwrap_or(def.web_ratio),
-        rim_ratio: d.rim_ratio.unwrap_or(def.rim_ratio),
-        backlash: d.backlash,
-        ..def
-    })
 }
 
 pub fn run(a: &GearArgs<'_>) -> anyhow::Result<Outcome> {
@@ -58,7 +27,7 @@ pub fn run(a: &GearArgs<'_>) -> anyhow::Result<Outcome> {
             return Ok(Outcome::BadInput);
         }
     };
-    let g = match geometry(&pair) {
+    let g = match clonk_sim::build::gears::iso_geometry(&pair) {
         Ok(g) => g,
         Err(e) => {
             eprintln!("error: {e}");

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod check;
+mod common;
 mod fit;
 mod gear;
 mod mesh;
@@ -191,6 +192,9 @@ pub enum Outcome {
     Ok,
     Failed,
     BadInput,
+    /// Stopped by a signal, results so far kept (exit 130, as a shell
+    /// reports SIGINT).
+    Interrupted,
 }
 
 /// Runs the command line of this process and returns its exit code.
@@ -287,6 +291,7 @@ pub fn main() -> ExitCode {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
         Ok(Outcome::Failed) => ExitCode::from(1),
         Ok(Outcome::BadInput) => ExitCode::from(2),
+        Ok(Outcome::Interrupted) => ExitCode::from(130),
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(1)

@@ -1,6 +1,7 @@
 //! `clonk reduce COMPONENT.toml --out meshes/NAME.se.h5`: Craig–Bampton
 //! superelement of a flexible component (clonk_cms), written as a
-//! superelement HDF5 file (docs/hdf5-schema.md).
+//! superelement HDF5 file (docs/hdf5-schema.md). `clonk check` of a model
+//! compares it with the part it becomes (seed 001 Table 1 in the driveline).
 
 use std::path::Path;
 use std::time::Instant;
@@ -21,14 +22,6 @@ pub struct ReduceArgs<'a> {
     pub cyclic: bool,
 }
 
-/// Seed 001 Table 1 rows of the three tubes: mass (kg), Ixx, Iyy, Izz
-/// (kg m², about the centre of mass), for the report.
-const TABLE_1: [(&str, &str, f64, [f64; 3]); 3] = [
-    ("front_tube", "row 7", 1.85, [2.76e-3, 6.28e-2, 6.25e-2]),
-    ("middle_tube", "row 12", 1.29, [1.74e-3, 2.12e-2, 2.12e-2]),
-    ("rear_tube", "row 18", 1.72, [2.33e-3, 4.99e-2, 4.99e-2]),
-];
-
 pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
     let t0 = Instant::now();
     let comp = match clonk_model::load_component(a.component) {
@@ -40,6 +33,11 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
             return Ok(Outcome::BadInput);
         }
     };
+    // The output place is checked before minutes of computing.
+    if let Err(e) = clonk_h5::prepare_output_file(a.out) {
+        eprintln!("error: {e}");
+        return Ok(Outcome::BadInput);
+    }
     let fmax = match a.fmax.map(|f| quantity(f, Dim::FREQUENCY, "--fmax")) {
         None => None,
         Some(Ok(v)) => Some(v),
@@ -96,11 +94,6 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
             return Ok(Outcome::Failed);
         }
     };
-    if let Some(dir) = a.out.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir)?;
-        }
-    }
     if let Err(e) = clonk_cms::io::write(&se, a.out) {
         eprintln!("error: {e}");
         return Ok(Outcome::Failed);
@@ -139,16 +132,6 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
         "  inertia (cm)     Ixx {:.4e}  Iyy {:.4e}  Izz {:.4e}  Ixy {:.1e}  Iyz {:.1e}  Izx {:.1e} kg m^2",
         j[0][0], j[1][1], j[2][2], j[0][1], j[1][2], j[2][0]
     );
-    if let Some((_, row, m, ix)) = TABLE_1.iter().find(|t| t.0 == se.name) {
-        let pct = |a: f64, b: f64| 100.0 * (a / b - 1.0);
-        println!(
-            "  vs seed 001 Table 1 {row}: mass {:+.2} %, Ixx {:+.2} %, Iyy {:+.2} %, Izz {:+.2} %",
-            pct(inv.mass, *m),
-            pct(j[0][0], ix[0]),
-            pct(j[1][1], ix[1]),
-            pct(j[2][2], ix[2])
-        );
-    }
     println!(
         "  checks           max|M-I| {:.1e}, max|K-diag| {:.1e} (rel), rigid residual {:.1e}",
         stats.orthonormality_mass, stats.orthonormality_stiffness, stats.rigid_residual
@@ -167,7 +150,7 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
     let es = &stats.eigen_stats;
     println!(
         "  interior         {}",
-        crate::modes::solver_path(stats.cyclic_sectors, stats.cyclic_fallback.as_deref())
+        clonk_sim::output::solver_path(stats.cyclic_sectors, stats.cyclic_fallback.as_deref())
     );
     println!(
         "  eigen work       {} factorisations (nnz(L) {}, {:.2e} multiply-adds each) {:.2} s, {} Lanczos runs, {} block steps, {} operator columns (solves {:.2} s)",

@@ -1,131 +1,172 @@
 //! `clonk simulate MODEL --case NAME --out DIR` and `clonk eigen MODEL`.
 //!
-//! simulate: builds the load case, finds its initial state (static
-//! equilibrium for `initial = "static"`), integrates with a progress bar,
-//! and writes `DIR/run.h5` (docs/hdf5-schema.md, run file; atomic) and
-//! `DIR/run.png` (sensor time histories). A solver failure prints its time
-//! and reason, keeps the samples so far in the files, and exits with 1.
+//! simulate: builds the load case, finds its initial state, integrates
+//! with progress, and writes `DIR/run.h5` (docs/hdf5-schema.md) and
+//! `DIR/run.png`. A run that stops early (solver failure, or a signal)
+//! writes `DIR/run.failed.h5` or `DIR/run.interrupted.h5` (and the PNG)
+//! with the samples so far and its `status`; the files of an earlier
+//! complete run stay as they were. Exit 1 for a failed run, 130 for an
+//! interrupted one.
 //!
 //! eigen: linearises about the initial state and prints the damped
 //! frequencies, damping ratios and mode shapes in the joint coordinates.
 
-use crate::Outcome;
-use anyhow::Context;
-use clonk_h5::{Attr, FileKind, H5File};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
 use clonk_model::Model;
 use clonk_signal::recording::{Channel, Recording};
-use clonk_sim::build::Simulation;
-use clonk_sim::run::{Modes, RunOutput};
-use std::path::Path;
+use clonk_sim::run::{Modes, RunOutput, RunStatus};
+use clonk_sim::Simulation;
 
-fn load(path: &Path) -> Option<Model> {
-    match clonk_model::load(path) {
-        Ok(m) => Some(m),
-        Err(e) => {
-            for d in &e.diagnostics() {
-                eprintln!("error: {d}");
-            }
-            None
-        }
-    }
-}
-
-fn build(model: &Model, path: &Path, case: Option<&str>) -> Option<Simulation> {
-    let case = match case {
-        Some(c) => c.to_string(),
-        None => match model.load_cases.first() {
-            Some(c) => c.name.clone(),
-            None => {
-                eprintln!("error: {}: the model has no load case", path.display());
-                return None;
-            }
-        },
-    };
-    match clonk_sim::build(model, &case) {
-        Ok(b) => Some(b),
-        Err(e) => {
-            eprintln!("error: {}: {e}", path.display());
-            None
-        }
-    }
-}
+use crate::common::{build_case, load_model, output_dir};
+use crate::Outcome;
 
 /// `clonk simulate`.
 pub fn run(path: &Path, case: &str, out_dir: &Path) -> anyhow::Result<Outcome> {
-    let Some(model) = load(path) else {
-        return Ok(Outcome::BadInput);
+    let model = match load_model(path) {
+        Ok(m) => m,
+        Err(o) => return Ok(o),
     };
-    let Some(mut built) = build(&model, path, Some(case)) else {
-        return Ok(Outcome::BadInput);
+    let mut sim = match build_case(&model, path, Some(case)) {
+        Ok(s) => s,
+        Err(o) => return Ok(o),
     };
-    let init = match built.initial_state() {
+    if let Err(o) = output_dir(out_dir) {
+        return Ok(o);
+    }
+    let init = match sim.initial_state() {
         Ok(i) => i,
         Err(e) => {
             eprintln!("error: {}: initial state: {e}", path.display());
             return Ok(Outcome::Failed);
         }
     };
-    let started = iso_now();
+    crate::common::stop_on_signals();
+    let started = clonk_h5::output::utc_timestamp();
+    let out = transient_with_progress(&mut sim, &init)?;
+    let (h5, png) = output_names(out_dir, out.status());
+    clonk_sim::output::run_file(&model, path, &sim, &out, &started)?.write(&h5)?;
+    let wrote_png = plot(&png, &model, &sim, &out, &h5)?;
+    print_summary(&model, &sim, &out);
+    if wrote_png {
+        println!("  wrote {} and {}", h5.display(), png.display());
+    } else {
+        println!("  wrote {} (one sample: no plot)", h5.display());
+    }
+    match &out.failure {
+        None => Ok(Outcome::Ok),
+        Some(f) => {
+            eprintln!(
+                "error: {} / {}: the run stopped at t = {:.6} s: {}; the samples up to there are in {} (status {}); earlier complete results in {} are untouched",
+                path.display(),
+                sim.case,
+                f.t,
+                f.reason,
+                h5.display(),
+                f.status.as_str(),
+                out_dir.join("run.h5").display()
+            );
+            Ok(if f.status == RunStatus::Interrupted {
+                Outcome::Interrupted
+            } else {
+                Outcome::Failed
+            })
+        }
+    }
+}
+
+/// `run.h5`/`run.png`, or `run.failed.*`/`run.interrupted.*` when the run
+/// did not complete.
+fn output_names(dir: &Path, status: RunStatus) -> (PathBuf, PathBuf) {
+    let stem = match status {
+        RunStatus::Complete => "run".to_string(),
+        s => format!("run.{}", s.as_str()),
+    };
+    (
+        dir.join(format!("{stem}.h5")),
+        dir.join(format!("{stem}.png")),
+    )
+}
+
+/// The transient with a progress bar on a terminal, and a line every 5 %
+/// of the simulated time (or every half second of wall time at most)
+/// otherwise.
+fn transient_with_progress(
+    sim: &mut Simulation,
+    init: &clonk_sim::InitialValues,
+) -> anyhow::Result<RunOutput> {
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t = {msg} s  [{elapsed}]")
-            .unwrap(),
+            .expect("a fixed template"),
     );
-    let duration = built.duration;
-    // Without a terminal (a log file, a batch job) the bar is hidden: a
-    // line every 5 % of the simulated time says how far the run is.
-    let logged = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let duration = sim.duration;
+    let logged = !std::io::stderr().is_terminal();
     let wall0 = std::time::Instant::now();
     let mut next_line = 0.05;
-    let out = clonk_sim::run::run_transient(&mut built, &init, &mut |t| {
+    let mut last_line = 0.0;
+    let out = clonk_sim::run::run_transient(sim, init, &mut |t| {
         bar.set_position((1000.0 * t / duration) as u64);
         bar.set_message(format!("{t:.4}"));
         let frac = t / duration;
-        if logged && frac >= next_line {
-            let w = wall0.elapsed().as_secs_f64();
+        let w = wall0.elapsed().as_secs_f64();
+        if logged && (frac >= next_line || w - last_line >= 30.0) {
             eprintln!(
-                "progress: t = {t:.5} s ({:.0} %), {w:.1} s wall, about {:.0} s to go",
+                "progress: t = {t:.6} s ({:.1} %), {w:.1} s wall, about {:.0} s to go",
                 100.0 * frac,
                 w * (1.0 - frac) / frac.max(1e-9)
             );
+            last_line = w;
             while next_line <= frac {
                 next_line += 0.05;
             }
         }
     })?;
     bar.finish_and_clear();
-    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
-    let h5 = out_dir.join("run.h5");
-    write_h5(&h5, &model, path, &built, &out, &started)?;
-    let png = out_dir.join("run.png");
-    if out.time.len() > 1 {
-        let rec = Recording {
-            source: h5.clone(),
-            time: out.time.clone(),
-            fs: built.output_rate,
-            channels: built
-                .sensors
-                .iter()
-                .zip(&out.channels)
-                .map(|(s, v)| Channel {
-                    name: s.name.clone(),
-                    unit: s.unit.to_string(),
-                    values: v.clone(),
-                })
-                .collect(),
-        };
-        let names: Vec<&str> = built.sensors.iter().map(|s| s.name.as_str()).collect();
-        clonk_signal::plot::time_history_png(
-            &png,
-            &rec,
-            &names,
-            &format!("{} / {}", model.name, built.case),
-        )?;
+    Ok(out)
+}
+
+/// The sensor time histories as a PNG; false when there is only one
+/// sample.
+fn plot(
+    png: &Path,
+    model: &Model,
+    sim: &Simulation,
+    out: &RunOutput,
+    source: &Path,
+) -> anyhow::Result<bool> {
+    if out.time.len() < 2 {
+        return Ok(false);
     }
+    let rec = Recording {
+        source: source.to_path_buf(),
+        time: out.time.clone(),
+        fs: sim.output_rate,
+        channels: sim
+            .sensors
+            .iter()
+            .zip(&out.channels)
+            .map(|(s, v)| Channel {
+                name: s.name.clone(),
+                unit: s.unit.to_string(),
+                values: v.clone(),
+            })
+            .collect(),
+    };
+    let names: Vec<&str> = sim.sensors.iter().map(|s| s.name.as_str()).collect();
+    let title = format!("{} / {} ({})", model.name, sim.case, out.status().as_str());
+    clonk_signal::plot::time_history_png(png, &rec, &names, &title)?;
+    Ok(true)
+}
+
+fn print_summary(model: &Model, sim: &Simulation, out: &RunOutput) {
+    let sizes = clonk_mbd::Dae::sizes(&sim.system);
     println!(
-        "{} / {}: {:.4} s simulated in {:.2} s wall; {} steps ({} rejected), {} Newton iterations, {} factorisations",
+        "{} / {}: {} degrees of freedom; {:.4} s simulated in {:.2} s wall; {} steps ({} rejected), {} Newton iterations, {} factorisations",
         model.name,
-        built.case,
+        sim.case,
+        sizes.n_v as i64 - sizes.n_c as i64,
         out.time.last().copied().unwrap_or(0.0),
         out.wall_time,
         out.stats.steps,
@@ -133,7 +174,7 @@ pub fn run(path: &Path, case: &str, out_dir: &Path) -> anyhow::Result<Outcome> {
         out.stats.newton_iterations,
         out.stats.factorizations
     );
-    for (s, v) in built.sensors.iter().zip(&out.channels) {
+    for (s, v) in sim.sensors.iter().zip(&out.channels) {
         let (lo, hi) = v
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
@@ -149,176 +190,26 @@ pub fn run(path: &Path, case: &str, out_dir: &Path) -> anyhow::Result<Outcome> {
             e.t, e.element, e.flank, e.value, e.unit
         );
     }
-    println!("  wrote {} and {}", h5.display(), png.display());
-    if let Some(f) = &out.failure {
-        eprintln!(
-            "error: {} / {}: the solver stopped at t = {:.6} s: {}; results up to there are kept",
-            path.display(),
-            built.case,
-            f.t,
-            f.reason
-        );
-        return Ok(Outcome::Failed);
-    }
-    Ok(Outcome::Ok)
-}
-
-fn iso_now() -> String {
-    let s = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0);
-    let (days, rem) = (s / 86_400, s % 86_400);
-    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
-    let z = days as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
-        rem / 3600,
-        rem % 3600 / 60,
-        rem % 60
-    )
-}
-
-fn write_h5(
-    h5: &Path,
-    model: &Model,
-    path: &Path,
-    built: &Simulation,
-    out: &RunOutput,
-    started: &str,
-) -> anyhow::Result<()> {
-    let mut f = H5File::of_kind(FileKind::Run);
-    let s = |x: &str| Attr::Str(x.to_string());
-    f.set_attr("model", "name", s(&model.name))?;
-    f.set_attr("model", "file", s(&path.display().to_string()))?;
-    f.set_attr("model", "load_case", s(&built.case))?;
-    let sizes = clonk_mbd::Dae::sizes(&built.system);
-    let (nv, nc) = (sizes.n_v, sizes.n_c);
-    f.set_attr("model", "n_parts", Attr::I64(model.parts.len() as i64))?;
-    f.set_attr("model", "n_joints", Attr::I64(model.joints.len() as i64))?;
-    f.set_attr("model", "n_constraints", Attr::I64(nc as i64))?;
-    f.set_attr("model", "n_coordinates", Attr::I64(nv as i64))?;
-    f.set_attr("model", "dof", Attr::I64(nv as i64 - nc as i64))?;
-    let pn: Vec<&str> = model.parts.iter().map(|p| p.name.as_str()).collect();
-    f.add_strings("model/part_names", &pn, "part names, in model order")?;
-    let pm: Vec<f64> = model.parts.iter().map(|p| p.mass).collect();
-    f.add_f64("model/part_mass", &pm, &[pm.len()], "kg", "part masses")?;
-    let jn: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
-    f.add_strings("model/joint_names", &jn, "joint names")?;
-    let jk: Vec<&str> = model.joints.iter().map(|j| j.kind.as_str()).collect();
-    f.add_strings("model/joint_kind", &jk, "joint kinds")?;
-    f.set_attr(
-        "run",
-        "integrator",
-        s(&format!(
-            "generalized-alpha rho_inf = {}",
-            built.integrator.rho_inf
-        )),
-    )?;
-    f.set_attr("run", "started", s(started))?;
-    let n = out.time.len();
-    f.add_f64("run/time", &out.time, &[n], "s", "output instants")?;
-    for (sc, v) in built.sensors.iter().zip(&out.channels) {
-        let p = format!("run/sensors/{}", sc.name);
-        f.add_f64(
-            &p,
-            v,
-            &[n],
-            sc.unit,
-            &format!("sensor {} ({})", sc.name, sc.quantity),
-        )?;
-        f.set_attr(&p, "quantity", s(sc.quantity))?;
-        f.set_attr(&p, "where", s(&sc.target))?;
-    }
-    f.set_attr(
-        "run/sensors",
-        "order",
-        Attr::Strs(built.sensors.iter().map(|s| s.name.clone()).collect()),
-    )?;
-    let ne = out.events.len();
-    let et: Vec<f64> = out.events.iter().map(|e| e.t).collect();
-    f.add_f64("run/events/time", &et, &[ne], "s", "event instants")?;
-    // An empty string dataset cannot be stored; a run without events
-    // (no contact change, e.g. a release that never crosses the lash)
-    // has the numeric datasets with e = 0 and no string datasets.
-    let ek: Vec<&str> = out.events.iter().map(|e| e.kind).collect();
-    let el: Vec<&str> = out.events.iter().map(|e| e.element.as_str()).collect();
-    if ne > 0 {
-        f.add_strings("run/events/kind", &ek, "event kinds")?;
-        f.add_strings("run/events/element", &el, "model element of each event")?;
-    }
-    let ev: Vec<f64> = out.events.iter().map(|e| e.value).collect();
-    f.add_f64(
-        "run/events/value",
-        &ev,
-        &[ne],
-        "mixed",
-        "event magnitude (impact: approach speed)",
-    )?;
-    let eu: Vec<&str> = out.events.iter().map(|e| e.unit).collect();
-    if ne > 0 {
-        f.add_strings("run/events/value_unit", &eu, "unit of each event value")?;
-    }
-    let st = &out.stats;
-    for (name, v, d) in [
-        ("steps", st.steps, "accepted steps"),
-        (
-            "rejected_steps",
-            st.rejected_error + st.rejected_newton,
-            "rejected steps",
-        ),
-        (
-            "newton_iterations",
-            st.newton_iterations,
-            "total Newton iterations",
-        ),
-        ("jacobians", st.jacobian_evaluations, "Jacobian evaluations"),
-        ("factorisations", st.factorizations, "LU factorisations"),
-    ] {
-        f.add_i64(&format!("run/statistics/{name}"), &[v as i64], &[1], "1", d)?;
-    }
-    f.add_f64(
-        "run/statistics/wall_time",
-        &[out.wall_time],
-        &[1],
-        "s",
-        "wall-clock time of the run",
-    )?;
-    f.add_f64(
-        "run/statistics/max_constraint_residual",
-        &[out.max_constraint_residual],
-        &[1],
-        "1",
-        "largest position-constraint residual at the samples",
-    )?;
-    f.write(h5)?;
-    Ok(())
 }
 
 /// `clonk eigen`.
 pub fn eigen(path: &Path, case: Option<&str>, json: bool) -> anyhow::Result<Outcome> {
-    let Some(model) = load(path) else {
-        return Ok(Outcome::BadInput);
+    let model = match load_model(path) {
+        Ok(m) => m,
+        Err(o) => return Ok(o),
     };
-    let Some(built) = build(&model, path, case) else {
-        return Ok(Outcome::BadInput);
+    let sim = match build_case(&model, path, case) {
+        Ok(s) => s,
+        Err(o) => return Ok(o),
     };
-    let init = match built.initial_state() {
+    let init = match sim.initial_state() {
         Ok(i) => i,
         Err(e) => {
             eprintln!("error: {}: initial state: {e}", path.display());
             return Ok(Outcome::Failed);
         }
     };
-    let modes: Modes = match clonk_sim::run::eigen(&built, &init) {
+    let modes: Modes = match clonk_sim::run::eigen(&sim, &init) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("error: {}: {e}", path.display());
@@ -331,7 +222,7 @@ pub fn eigen(path: &Path, case: Option<&str>, json: bool) -> anyhow::Result<Outc
     }
     println!(
         "{} / {}: {} degrees of freedom, linearised about the initial state",
-        model.name, built.case, modes.n_dof
+        model.name, sim.case, modes.n_dof
     );
     print!("{:>4} {:>12} {:>10}", "mode", "f_d [Hz]", "zeta [%]");
     for c in &modes.coordinates {

@@ -1,7 +1,8 @@
-//! `clonk_diagnose`: model updating and diagnosis tools that know nothing of
-//! the model or the integrator. The model side hands in closures
-//! (`parameters → residuals`, `parameters → simulated response`,
-//! `grid point → metrics`); this crate fits, sweeps and classifies.
+//! `clonk_diagnose`: model updating, sweeps and diagnosis.
+//!
+//! The engine knows nothing of models or integrators: it fits, sweeps and
+//! classifies through closures (`parameters → residuals`, `parameters →
+//! simulated response`, `grid point → metrics`):
 //!
 //! - [`lsq`]: bounded Levenberg–Marquardt least squares with uncertainty
 //!   and identifiability report.
@@ -11,6 +12,13 @@
 //!   sweep HDF5 file and its merge.
 //! - [`impact`]: contact-loss and impact events of a gear mesh, S(n)/D(n)
 //!   classification, peak-to-peak acceleration and RSS severity.
+//!
+//! The model side connects it to clonk models through `clonk_sim`:
+//!
+//! - [`metric`]: what a sweep measures of a run (the `--metric` grammar).
+//! - [`study`]: a sweep of load cases and model parameters.
+//! - [`fit`]: targets files, the simulated response of a model with its
+//!   parameters set, the fit, and the updated model file.
 //!
 //! ```
 //! use clonk_diagnose::lsq::{solve, LmOptions, Parameter, Problem};
@@ -35,8 +43,11 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod error;
+pub mod fit;
 pub mod impact;
 pub mod lsq;
+pub mod metric;
+pub mod study;
 pub mod sweep;
 pub mod target;
 

@@ -39,7 +39,7 @@ pub mod tree;
 pub use error::{H5Error, Result};
 pub use file::MAX_CHUNK_DIM;
 pub use name::{check_name, unique_file_stems};
-pub use output::{check_output_file, prepare_output_dir, write_atomic, TempFile};
+pub use output::{prepare_output_dir, prepare_output_file, write_atomic, TempFile};
 pub use tree::{
     Attr, Data, Dataset, FileKind, Group, H5File, KIND_ATTR, SCHEMA_ATTR, SCHEMA_VERSION,
     UNIT_DIMENSIONLESS, UNIT_NONE,

@@ -136,10 +136,10 @@ pub fn prepare_output_dir(dir: &Path) -> Result<()> {
     probe_writable(dir)
 }
 
-/// Checks, before any computation, that `path` can be written as an output
-/// file: its directory exists (it is not created) and is writable, and
-/// `path` is not a directory.
-pub fn check_output_file(path: &Path) -> Result<()> {
+/// Makes sure, before any computation, that `path` can be written as an
+/// output file: its directory exists (created with its parents if
+/// missing) and is writable, and `path` is not a directory.
+pub fn prepare_output_file(path: &Path) -> Result<()> {
     if path.is_dir() {
         return Err(H5Error::Io {
             file: path.to_path_buf(),
@@ -154,15 +154,7 @@ pub fn check_output_file(path: &Path) -> Result<()> {
             source: std::io::Error::from(std::io::ErrorKind::InvalidInput),
         });
     }
-    let dir = parent_dir(path);
-    if !dir.is_dir() {
-        return Err(H5Error::Io {
-            file: path.to_path_buf(),
-            action: "write (its directory does not exist)",
-            source: std::io::Error::from(std::io::ErrorKind::NotFound),
-        });
-    }
-    probe_writable(&dir)
+    prepare_output_dir(&parent_dir(path))
 }
 
 fn probe_writable(dir: &Path) -> Result<()> {

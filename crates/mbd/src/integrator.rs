@@ -751,11 +751,27 @@ impl GenAlpha {
         t_end: f64,
         mut observer: F,
     ) -> Result<()> {
+        self.run_while(dae, t_end, |s| {
+            observer(s);
+            true
+        })
+        .map(|_| ())
+    }
+
+    /// As [`GenAlpha::run`], but stops after the first accepted step at
+    /// which `observer` returns `false` (an interrupt); `Ok(true)` when
+    /// `t_end` was reached.
+    pub fn run_while<D: Dae, F: FnMut(&StateView<'_>) -> bool>(
+        &mut self,
+        dae: &mut D,
+        t_end: f64,
+        mut observer: F,
+    ) -> Result<bool> {
         match self.opts.control {
             StepControl::Fixed => {
                 let span = t_end - self.t;
                 if span <= 0.0 {
-                    return Ok(());
+                    return Ok(true);
                 }
                 let n = ((span / self.opts.h) - 1e-9).ceil().max(1.0) as usize;
                 let h = span / n as f64;
@@ -767,9 +783,11 @@ impl GenAlpha {
                     } else {
                         t0 + (k + 1) as f64 * h
                     };
-                    observer(&self.state());
+                    if !observer(&self.state()) {
+                        return Ok(k + 1 == n);
+                    }
                 }
-                Ok(())
+                Ok(true)
             }
             StepControl::Adaptive {
                 rtol,
@@ -801,7 +819,9 @@ impl GenAlpha {
                                 if last {
                                     self.t = t_end;
                                 }
-                                observer(&self.state());
+                                if !observer(&self.state()) {
+                                    return Ok(self.t >= t_end);
+                                }
                                 // A step shortened to fit the interval keeps
                                 // the proposal it was cut from unless its
                                 // error asks for less.
@@ -857,7 +877,7 @@ impl GenAlpha {
                         }
                     }
                 }
-                Ok(())
+                Ok(true)
             }
         }
     }

@@ -2,7 +2,7 @@
 //! a rigid crank driven at Ω = 150 rad/s, an elastic connecting rod as a
 //! floating-frame modal body, a rigid slider on the rod end.
 //!
-//! Reference: /work/shared/reference/dae-references.md §4.1 — B. Simeon,
+//! Reference: [Simeon 1996] and [IVP test set] (docs/references.md) — B. Simeon,
 //! *Modelling a flexible slider crank mechanism by a mixed system of DAEs
 //! and PDEs*, Math. Modelling of Systems 2 (1996) 1–18; test-set code
 //! `Ex_crank.f` (subroutine `RESMBS`), reference solution at t = 0.1 s by

@@ -15,6 +15,7 @@
 //! ```
 
 pub mod diag;
+pub mod edit;
 pub mod gruebler;
 pub mod model;
 pub mod params;

@@ -402,6 +402,28 @@ pub enum SensorQuantity {
 }
 
 impl SensorQuantity {
+    /// The quantity's name in the file format.
+    pub fn as_str(self) -> &'static str {
+        Self::ALL
+            .iter()
+            .find(|(_, q)| *q == self)
+            .map_or("", |(n, _)| n)
+    }
+
+    /// The SI unit of its values, as channels and files write it.
+    pub fn si_unit(self) -> &'static str {
+        match self {
+            SensorQuantity::Angle => "rad",
+            SensorQuantity::AngularVelocity => "rad/s",
+            SensorQuantity::AngularAcceleration => "rad/s^2",
+            SensorQuantity::Displacement | SensorQuantity::MeshDeflection => "m",
+            SensorQuantity::Velocity => "m/s",
+            SensorQuantity::Acceleration => "m/s^2",
+            SensorQuantity::Torque => "N m",
+            SensorQuantity::Force => "N",
+        }
+    }
+
     pub const ALL: [(&'static str, SensorQuantity); 9] = [
         ("angle", SensorQuantity::Angle),
         ("angular_velocity", SensorQuantity::AngularVelocity),

@@ -422,7 +422,7 @@ impl UnitParser<'_> {
 }
 
 /// Splits `"1.65 mm"` into the number and the unit text. Accepts `1.65mm`.
-fn split_number(text: &str) -> Result<(f64, &str), UnitError> {
+pub(crate) fn split_number(text: &str) -> Result<(f64, &str), UnitError> {
     let t = text.trim();
     let end = t
         .char_indices()

@@ -791,6 +791,26 @@ impl Validator {
                 "a mesh given by `radii` needs `stiffness` (N/m along the line of action)",
             );
         }
+        // A mesh from tooth data is an ISO 6336 mesh: its figures need the
+        // whole basic geometry, and no physical value is defaulted.
+        let tooth_data = g.teeth.is_some() || g.normal_module.is_some();
+        if tooth_data && d.radii.is_none() {
+            for (key, missing) in [
+                ("teeth", g.teeth.is_none()),
+                ("normal_module", g.normal_module.is_none()),
+                ("pressure_angle", g.pressure_angle.is_none()),
+                ("face_width", g.face_width.is_none()),
+            ] {
+                if missing {
+                    self.err(
+                        src,
+                        &g.name.span(),
+                        it.clone(),
+                        format!("`{key}` is missing, which an ISO 6336 mesh from tooth data needs"),
+                    );
+                }
+            }
+        }
         if !has_teeth {
             d.time_varying = false;
         }

@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! cargo run -p clonk-signal --example bench_spectra -- \
-//!     ../shared/data/real/two_mass_bench/MultisineTypeA.csv out/ \
+//!     <the two-mass bench record, MultisineTypeA.csv> out/ \
 //!     theta_mx=rad theta_my=rad omega_max=rad/s omega_may=rad/s iq_adx=A iq_refx=A
 //! ```
 //! Trailing `name=unit` pairs give the units of CSV columns whose header

@@ -1,6 +1,6 @@
 //! Where an initial state is not steady: the accelerations it implies.
 //!
-//! `cargo run --release -p clonk-model --example initial_residual -- MODEL CASE [N]`
+//! `cargo run --release -p clonk-sim --example initial_residual -- MODEL CASE [N]`
 //!
 //! Builds the load case's initial state, then solves the accelerations at
 //! t = 0 from the equations of motion, M v̇ + Φ_qᵀλ = −r(q, v, 0) with

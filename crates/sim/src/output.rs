@@ -259,9 +259,9 @@ pub fn run_file(
             v,
             &[n],
             sc.unit,
-            &format!("sensor {} ({})", sc.name, sc.quantity),
+            &format!("sensor {} ({})", sc.name, sc.quantity.as_str()),
         )?;
-        f.set_attr(&p, "quantity", s(sc.quantity))?;
+        f.set_attr(&p, "quantity", s(sc.quantity.as_str()))?;
         f.set_attr(&p, "where", s(&sc.target))?;
     }
     f.set_attr(

@@ -10,6 +10,23 @@ use crate::build::{BuildError, InitialValues, Simulation};
 use clonk_gear::ContactState;
 use clonk_mbd::{Dae, DaePoint, GenAlpha, SolverStats};
 
+/// Wall time between progress reports from inside one output interval [s].
+const PROGRESS_INTERVAL_S: f64 = 0.5;
+
+static INTERRUPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Asks every running transient of this process to stop after its current
+/// step and keep its results, marked [`RunStatus::Interrupted`] (for a
+/// signal handler).
+pub fn request_interrupt() {
+    INTERRUPT.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// Whether [`request_interrupt`] was called.
+pub fn interrupt_requested() -> bool {
+    INTERRUPT.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// One entry of the event log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Event {
@@ -185,18 +202,42 @@ pub fn run_until(
         }
     };
     sample(built, &gen, &mut out);
+    // Progress is reported after each sample and, when samples are far
+    // apart in wall time (tiny steps), from inside the integration too.
+    let mut last_report = std::time::Instant::now();
     for k in 1..=n_out {
         let t_next = (k as f64 / rate).min(t_end);
-        if let Err(e) = gen.run(&mut built.system, t_next, |_| {}) {
-            out.failure = Some(RunFailure {
-                t: gen.state().t,
-                reason: e.to_string(),
-                status: RunStatus::Failed,
-            });
-            break;
+        let reached = gen.run_while(&mut built.system, t_next, |st| {
+            if last_report.elapsed().as_secs_f64() > PROGRESS_INTERVAL_S {
+                progress(st.t);
+                last_report = std::time::Instant::now();
+            }
+            !interrupt_requested()
+        });
+        match reached {
+            Ok(true) => {}
+            Ok(false) => {
+                // The samples stay on the output grid: the part of the
+                // interval since the last one is not kept.
+                out.failure = Some(RunFailure {
+                    t: gen.state().t,
+                    reason: "interrupted by a signal".into(),
+                    status: RunStatus::Interrupted,
+                });
+                break;
+            }
+            Err(e) => {
+                out.failure = Some(RunFailure {
+                    t: gen.state().t,
+                    reason: e.to_string(),
+                    status: RunStatus::Failed,
+                });
+                break;
+            }
         }
         sample(built, &gen, &mut out);
         progress(t_next);
+        last_report = std::time::Instant::now();
     }
     out.stats = gen.stats();
     out.wall_time = start.elapsed().as_secs_f64();

@@ -24,10 +24,7 @@
 //!
 //! Sensors are read from `(t, q, v, v̇)` by [`Simulation::read_sensors_into`].
 
-use clonk_gear::{
-    ContactLaw, GearMesh, GearPairElement, GearPairGeometry, GearSide, MeshFriction, MeshOutput,
-    MeshStiffness, StiffnessVariation,
-};
+use clonk_gear::{GearPairElement, GearSide, MeshFriction, MeshOutput};
 use clonk_mbd::force::{
     Bushing, ForceElement, FrictionTorque, RoadLoad, RotationalSpringDamper,
     TranslationalSpringDamper,
@@ -41,12 +38,14 @@ use clonk_mbd::{
 };
 use clonk_mbd::{Dae, DaePoint};
 use clonk_model::model::{
-    ForceKind, GearPair, InitialState, Law, MarkerRef, Model, SensorQuantity, SensorTarget,
-    StepMode,
+    ForceKind, InitialState, Law, MarkerRef, Model, SensorQuantity, SensorTarget, StepMode,
 };
 use clonk_model::spec::JointKind as FileJointKind;
 use std::path::PathBuf;
 use std::sync::Arc;
+
+pub mod gears;
+use gears::gear_mesh;
 
 /// What can go wrong when building.
 #[derive(Debug, thiserror::Error)]
@@ -293,10 +292,10 @@ enum Probe {
     Law(LawFn),
     /// A force element not active in the load case.
     Zero,
-    /// A gear pair: 0 force, 1 wheel torque, 2 deflection.
+    /// A gear pair's mesh force, wheel torque or mesh deflection.
     Gear {
         gear: usize,
-        what: u8,
+        quantity: SensorQuantity,
     },
 }
 
@@ -316,11 +315,21 @@ pub struct SensorChannel {
     pub name: String,
     /// Unit of its values.
     pub unit: &'static str,
-    /// Quantity name of the file format.
-    pub quantity: &'static str,
+    /// What it measures.
+    pub quantity: SensorQuantity,
     /// What it reads (`joint x`, `force y`, `part.marker`).
     pub target: String,
     probe: Probe,
+}
+
+impl SensorChannel {
+    /// The gear pair (model order) whose mesh this sensor reads, if any.
+    pub fn gear_pair(&self) -> Option<usize> {
+        match self.probe {
+            Probe::Gear { gear, .. } => Some(gear),
+            _ => None,
+        }
+    }
 }
 
 /// A gear pair in the built system.
@@ -1023,7 +1032,7 @@ pub fn build(model: &Model, case: &str) -> Result<Simulation, BuildError> {
     for s in &model.sensors {
         let item = format!("sensor `{}`", s.name);
         let q = s.quantity;
-        let (quantity, unit) = quantity_name(q);
+        let (quantity, unit) = (q.as_str(), q.si_unit());
         let (probe, target) = match (&s.target, q) {
             (SensorTarget::Joint(j), SensorQuantity::Angle) => (
                 Probe::JointAngle(*j),
@@ -1122,23 +1131,19 @@ pub fn build(model: &Model, case: &str) -> Result<Simulation, BuildError> {
             (
                 SensorTarget::GearPair(g),
                 SensorQuantity::Force | SensorQuantity::Torque | SensorQuantity::MeshDeflection,
-            ) => {
-                let what = match q {
-                    SensorQuantity::Force => 0,
-                    SensorQuantity::Torque => 1,
-                    _ => 2,
-                };
-                (
-                    Probe::Gear { gear: *g, what },
-                    format!("gear pair {}", model.gear_pairs[*g].name),
-                )
-            }
+            ) => (
+                Probe::Gear {
+                    gear: *g,
+                    quantity: q,
+                },
+                format!("gear pair {}", model.gear_pairs[*g].name),
+            ),
             _ => return Err(unsupported(item, format!("{quantity} of this target"))),
         };
         sensors.push(SensorChannel {
             name: s.name.clone(),
             unit,
-            quantity,
+            quantity: q,
             target,
             probe,
         });
@@ -1224,71 +1229,10 @@ fn bearing_joint(model: &Model, part: usize) -> Option<usize> {
 }
 
 /// The gear layer's mesh for a model gear pair.
-fn gear_mesh(g: &GearPair) -> Result<GearMesh, BuildError> {
-    let item = format!("gear pair `{}`", g.name);
-    let d = &g.data;
-    let gear = |source| BuildError::Gear {
-        item: item.clone(),
-        source,
-    };
-    let law = ContactLaw {
-        restitution: d.restitution.unwrap_or(1.0),
-        mesh_damping: d.mesh_damping.unwrap_or(0.0),
-        damping_ramp: 1e-6,
-        ..ContactLaw::default()
-    };
-    if let (Some(r), Some(k)) = (d.radii, d.stiffness) {
-        return GearMesh::lash_by_radii(r, k, d.backlash, law).map_err(gear);
-    }
-    let (Some(teeth), Some(mn)) = (d.teeth, d.normal_module) else {
-        return Err(unsupported(
-            item,
-            "neither `radii` with `stiffness` nor tooth data",
-        ));
-    };
-    let def = GearPairGeometry::default();
-    let geo = GearPairGeometry {
-        teeth,
-        normal_module: mn,
-        pressure_angle: d.pressure_angle.unwrap_or(def.pressure_angle),
-        helix_angle: d.helix_angle.unwrap_or(0.0),
-        profile_shift: d.profile_shift.unwrap_or([0.0, 0.0]),
-        face_width: d.face_width.unwrap_or(def.face_width),
-        centre_distance: d.centre_distance,
-        tip_diameter: d.tip_diameter,
-        dedendum: d.dedendum.unwrap_or(def.dedendum),
-        web_ratio: d.web_ratio.unwrap_or(def.web_ratio),
-        rim_ratio: d.rim_ratio.unwrap_or(def.rim_ratio),
-        backlash: d.backlash,
-        ..def
-    };
-    let iso = MeshStiffness::compute(&geo).map_err(gear)?;
-    let variation = if d.time_varying {
-        StiffnessVariation::ContactLines
-    } else {
-        StiffnessVariation::Mean
-    };
-    GearMesh::from_iso(&iso, variation, 0.0, Default::default(), law).map_err(gear)
-}
-
 fn project(val: V3, dir: &Option<V3>) -> f64 {
     match dir {
         Some(d) => val.dot(&d.normalize()),
         None => val.norm(),
-    }
-}
-
-fn quantity_name(q: SensorQuantity) -> (&'static str, &'static str) {
-    match q {
-        SensorQuantity::Angle => ("angle", "rad"),
-        SensorQuantity::AngularVelocity => ("angular_velocity", "rad/s"),
-        SensorQuantity::AngularAcceleration => ("angular_acceleration", "rad/s^2"),
-        SensorQuantity::Displacement => ("displacement", "m"),
-        SensorQuantity::Velocity => ("velocity", "m/s"),
-        SensorQuantity::Acceleration => ("acceleration", "m/s^2"),
-        SensorQuantity::Torque => ("torque", "N m"),
-        SensorQuantity::Force => ("force", "N"),
-        SensorQuantity::MeshDeflection => ("mesh_deflection", "m"),
     }
 }
 
@@ -1482,11 +1426,11 @@ impl Simulation {
             }
             Probe::Law(l) => l.value(t),
             Probe::Zero => 0.0,
-            Probe::Gear { gear, what } => {
+            Probe::Gear { gear, quantity } => {
                 let o = self.gear_output(*gear, q, v);
-                match what {
-                    0 => o.force,
-                    1 => o.torque[1],
+                match quantity {
+                    SensorQuantity::Force => o.force,
+                    SensorQuantity::Torque => o.torque[1],
                     _ => o.x,
                 }
             }

@@ -10,7 +10,7 @@
 //! `effective_pp_accel` and `pp:S1…S3`, `pp:D1.1…pp:D2.2`.
 //!
 //! Run: `scripts/rig_table4.sh`, or on an existing file
-//! `cargo run --release -p clonk-cli --example rig_table4 -- out/table4.h5`.
+//! `cargo run --release --example rig_table4 -- out/table4.h5`.
 
 use clonk_diagnose::impact::{severity_rss, solution_type};
 use clonk_diagnose::sweep::SweepTable;

@@ -7,7 +7,7 @@
 //! `fig12_case2_run9.png`, `fig13_case2_run9.png` (or into the directory
 //! given as the first argument) and prints the impact times.
 //!
-//! Run: `cargo run -p clonk-cli --example rig_figures --release` (or
+//! Run: `cargo run --example rig_figures --release` (or
 //! `--profile test`, a faster build and about 20 s of running).
 
 use clonk_signal::recording::{Channel, Recording};
