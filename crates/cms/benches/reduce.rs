@@ -1,7 +1,8 @@
-//! Reduction of the front tube (meshes/front_tube.msh, 96 × 148, 86 k
-//! DOFs) to the paper's 91 modes: assembly, Cholesky of K_II, the
-//! fixed-interface eigen solve, projection and invariants. Goal (issue 4):
-//! the three tubes under 10 s together in release.
+//! Reduction of the front tube (meshes/front_tube.msh, 9-node shells,
+//! 58 k DOFs) to the paper's 91 modes: assembly, the partition and the
+//! cyclic check, constraint modes, the fixed-interface eigen solve,
+//! projection and invariants (one `clonk_cms::reduce`). The three tubes
+//! through the command line are timed by `time_three.sh`.
 
 use clonk_cms::{add_ring_interface, reduce, ModeSelection, ReduceOptions};
 use clonk_fem::{Material, ShellModel, ShellSection};

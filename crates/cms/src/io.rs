@@ -33,6 +33,10 @@ fn tree(path: &Path) -> impl Fn(clonk_signal::SignalError) -> CmsError + '_ {
 }
 
 /// The HDF5 tree of a superelement.
+///
+/// One statement per attribute or dataset, in the order of the schema:
+/// long because the schema is, not because it mixes steps; kept in one
+/// piece so that it reads line by line against docs/hdf5-schema.md.
 pub fn to_h5(se: &Superelement) -> Result<H5File, clonk_signal::SignalError> {
     let mut f = H5File::of_kind(FileKind::Superelement);
     let nq = se.modes();
@@ -284,6 +288,9 @@ pub fn read(path: &Path) -> Result<Superelement, CmsError> {
 }
 
 /// Parses a superelement from an HDF5 tree; `path` names it in errors.
+///
+/// The mirror of [`to_h5`], with a shape and finiteness check per dataset:
+/// one piece for the same reason.
 pub fn from_h5(f: &H5File, path: &Path) -> Result<Superelement, CmsError> {
     let bad = |what: &str, reason: String| CmsError::File {
         file: path.to_path_buf(),

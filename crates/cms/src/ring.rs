@@ -3,6 +3,7 @@
 //! rigidly attached to many slave nodes (in the edge circumference)").
 
 use clonk_fem::{Mesh, Rbe2};
+use nalgebra::Vector3;
 
 /// Adds a master node at the centroid of the nodes of group `group` and an
 /// RBE2 tie from it to them; returns the master's node index. The master
@@ -30,18 +31,13 @@ pub fn add_ring_interface(mesh: &mut Mesh, group: &str) -> Result<usize, String>
             return Ok(t.master);
         }
     }
-    let mut c = [0.0; 3];
-    for &n in &nodes {
-        for (ci, xi) in c.iter_mut().zip(mesh.nodes[n]) {
-            *ci += xi;
-        }
-    }
-    for v in c.iter_mut() {
-        *v /= nodes.len() as f64;
-    }
+    let sum = nodes.iter().fold(Vector3::zeros(), |acc, &n| {
+        acc + Vector3::from(mesh.nodes[n])
+    });
+    let centroid = sum / nodes.len() as f64;
     let master = mesh.nodes.len();
     let next_id = mesh.node_ids.iter().copied().max().unwrap_or(0) + 1;
-    mesh.nodes.push(c);
+    mesh.nodes.push(centroid.into());
     mesh.node_ids.push(next_id);
     let next_rbe = mesh.rbe2.iter().map(|t| t.id).max().unwrap_or(0) + 1;
     mesh.rbe2.push(Rbe2 {

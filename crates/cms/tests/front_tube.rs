@@ -1,13 +1,13 @@
 //! The front driveshaft tube (seed 001 Table 3: superelement with 91
 //! modes) reduced by Craig–Bampton, checked against the full shell model.
 //!
-//! Mesh: the front tube geometry (R = 38.62 mm, L = 589 mm, data sheet)
+//! Mesh: the front tube geometry (R = 38.62 mm, L = 589 mm, tests/table1.rs)
 //! generated at 24 around × 40 along (6 k DOFs) so that the suite stays
-//! inside a minute in the test profile (the committed 38 k-DOF coarse mesh
-//! took minutes for the eigen solves on the shared machine); the
-//! reduced-versus-full comparison is a property of the reduction, valid on
-//! any mesh. The standard mesh (96 × 148, 86 k DOFs) is run by
-//! `cargo run --release -p clonk-cms --example front_tube_full`.
+//! inside a minute in the test profile (the full-model eigen solves of the
+//! references dominate); the reduced-versus-full comparison is a property
+//! of the reduction, valid on any mesh. The committed mesh
+//! (meshes/front_tube.msh, 58 k DOFs) is reduced by `clonk reduce
+//! models/front_tube.toml` and by `benches/reduce.rs`.
 //!
 //! References, per test:
 //! - frequencies: the full fem model (clonk_fem::eigen, shift-invert
@@ -18,14 +18,14 @@
 //! - static stiffness: the full model's static solve (sparse Cholesky);
 //! - orthonormality: the definitions M̂ = I, K̂ = diag(ω²) (eq. 7–9).
 
-// Index loops mirror the tensor formulas.
-#![allow(clippy::needless_range_loop)]
-
 mod common;
 
 use std::sync::OnceLock;
 
-use clonk_cms::{reduce_with_basis, CraigBampton, ModeSelection, ReduceStats, Superelement};
+use clonk_cms::{
+    reduce, reduce_with_basis, BasisReduction, CraigBampton, ModeSelection, ReduceStats,
+    Superelement,
+};
 use clonk_fem::eigen::{solve, EigenOptions, Want};
 use clonk_fem::static_solve::solve_spd;
 use clonk_fem::{Assembly, Constraints, Reduction, ShellModel};
@@ -45,7 +45,11 @@ fn case() -> &'static Case {
     CASE.get_or_init(|| {
         let (model, a, b) = common::generated(0.03862, 0.589, 24, 40);
         let opts = common::options("front_tube", a, b, ModeSelection::Count(91));
-        let (se, stats, cb) = reduce_with_basis(&model, &opts).unwrap();
+        let BasisReduction {
+            superelement: se,
+            stats,
+            craig_bampton: cb,
+        } = reduce_with_basis(&model, &opts).unwrap();
         eprintln!(
             "reduction: {} modes, fixed-interface {} (up to {:.1} Hz), highest {:.1} Hz; times: assembly {:.2} s, constraint modes {:.2} s, eigen {:.2} s, projection {:.2} s, orthonormalisation {:.2} s, invariants {:.2} s, total {:.2} s",
             se.modes(),
@@ -283,7 +287,7 @@ fn orthonormal_basis_and_six_rigid_modes() {
         c.stats.orthonormality_stiffness
     );
     // independently from the returned matrices
-    let n = &c.cb.n;
+    let n = &c.cb.elastic_modes;
     let mm = n.transpose() * &c.cb.m_hat * n;
     let kk = n.transpose() * &c.cb.k_hat * n;
     let w2max = c.se.omega2.last().copied().unwrap();
@@ -401,26 +405,17 @@ fn invariants_equal_direct_integration() {
         .iter()
         .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
         .fold(0.0, f64::max);
-    for a in 0..3 {
-        assert!(
-            rel(inv.first_moment[a], s[a], mass * lref) < 1e-9,
-            "S[{a}] {} vs {}",
-            inv.first_moment[a],
-            s[a]
-        );
+    for (a, (&got, &want)) in inv.first_moment.iter().zip(&s).enumerate() {
+        assert!(rel(got, want, mass * lref) < 1e-9, "S[{a}] {got} vs {want}");
     }
     let jscale = tr;
     let mut worst: f64 = 0.0;
-    for a in 0..3 {
-        for b in 0..3 {
-            let jref = if a == b {
-                tr - second[a][b] + rot
-            } else {
-                -second[a][b]
-            };
-            let e = rel(inv.inertia[a][b], jref, jscale);
+    for (a, (got_row, second_row)) in inv.inertia.iter().zip(&second).enumerate() {
+        for (b, (&got, &sab)) in got_row.iter().zip(second_row).enumerate() {
+            let jref = if a == b { tr - sab + rot } else { -sab };
+            let e = rel(got, jref, jscale);
             worst = worst.max(e);
-            assert!(e < 1e-9, "J[{a}][{b}] {} vs {jref}", inv.inertia[a][b]);
+            assert!(e < 1e-9, "J[{a}][{b}] {got} vs {jref}");
         }
     }
     eprintln!(
@@ -504,7 +499,7 @@ fn harmonic_and_general_paths_give_the_same_superelement() {
     let (model, a, b) = common::generated(0.03862, 0.589, 24, 40);
     let mut opts = common::options("front_tube", a, b, ModeSelection::Count(91));
     opts.cyclic = false;
-    let (se, stats, _) = reduce_with_basis(&model, &opts).unwrap();
+    let (se, stats) = reduce(&model, &opts).unwrap();
     assert_eq!(stats.cyclic_sectors, None);
     assert_eq!(se.omega2.len(), c.se.omega2.len());
     for (j, (x, y)) in c.se.omega2.iter().zip(&se.omega2).enumerate() {
@@ -590,14 +585,14 @@ fn harmonic_invariants_equal_the_full_field_products() {
         ("end_a again".into(), a),
     ];
     opts.check_invariants = true;
-    let (se, stats, _) = reduce_with_basis(&model, &opts).unwrap();
+    let (se, stats) = reduce(&model, &opts).unwrap();
     assert_eq!(stats.cyclic_sectors, Some(24));
     let d = stats.invariant_check.expect("checked on the harmonic path");
     eprintln!("harmonic vs full-field invariants: max relative difference {d:.2e}");
     assert!(d < 1e-10, "invariants differ by {d:e}");
     // Without the check only the wanted rows of the full field are formed.
     opts.check_invariants = false;
-    let (fast, _, _) = reduce_with_basis(&model, &opts).unwrap();
+    let (fast, _) = reduce(&model, &opts).unwrap();
     let pairs = se
         .interfaces
         .iter()
@@ -625,7 +620,7 @@ fn harmonic_invariants_equal_the_full_field_products() {
     // degenerate fixed-interface pair, each path keeps a different member.)
     opts.cyclic = false;
     opts.check_invariants = false;
-    let (sg, _, _) = reduce_with_basis(&model, &opts).unwrap();
+    let (sg, _) = reduce(&model, &opts).unwrap();
     let ne = se.modes();
     let mut compared = 0;
     for j in 0..ne {

@@ -1,18 +1,19 @@
 //! Mass and principal inertias of the three tube superelements against
-//! seed 001 Table 1 (rows 7, 12, 18: first, second and third driveshaft
-//! tube; models/three_piece_driveline.toml parts front_tube, middle_tube,
-//! rear_tube), tolerance 2 % (issue 4).
+//! Gnanakumarr et al. 2005 (seed 001) Table 1 (rows 7, 12, 18: first,
+//! second and third driveshaft tube; models/three_piece_driveline.toml
+//! parts front_tube, middle_tube, rear_tube), tolerance 2 % (issue 4).
 //!
-//! The tube geometry (../shared/reference/driveline-data.md §1) takes R
-//! from Ixx and L from the mass, so mass and Ixx match by construction,
-//! while Iyy = Izz follows from L. The data sheet's own table shows that
-//! the Table 1 transverse inertias need a longer tube (L from Iyy: 631,
-//! 435, 583 mm against 589, 432, 574 mm from the mass); with L from the
-//! mass the thin-tube formula gives Iyy −12.6 % (front), −1.4 % (middle),
-//! −3.1 % (rear). So Iyy is asserted within 2 % of Table 1 for the middle
-//! tube only, and for all three within 0.5 % of the data sheet's
-//! thin-tube formula Iyy = m((2R² + t²/2)/4 + L²/12); the front and rear
-//! misses are reported, not hidden.
+//! The tube geometry is derived from Table 1 with the thin-walled tube
+//! formulas (ρ = 7850 kg/m³, wall t = 1.65 mm): R from
+//! `Ixx = m (2R² + t²/2) / 2`, L from `m = 2π R t L ρ`, so mass and Ixx
+//! match by construction, while Iyy = Izz follows from L. The Table 1
+//! transverse inertias would need a longer tube (L from
+//! `Iyy = m ((2R² + t²/2)/4 + L²/12)`: 631, 435, 583 mm against 589, 432,
+//! 574 mm from the mass); with L from the mass the thin-tube formula gives
+//! Iyy −12.6 % (front), −1.4 % (middle), −3.1 % (rear). So Iyy is asserted
+//! within 2 % of Table 1 for the middle tube only, and for all three within
+//! 0.5 % of the thin-tube formula; the front and rear misses are reported,
+//! not hidden.
 //!
 //! Mesh: the committed meshes' generator at 64 around × 20 along (the
 //! invariants are exact for any number along; 64 facets lower Ixx by

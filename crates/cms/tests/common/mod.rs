@@ -1,8 +1,13 @@
 //! Shared set-up: the committed tube meshes (meshes/, written by
-//! `cargo run -p clonk-fem --example gen_meshes`, geometry from
-//! ../shared/reference/driveline-data.md), steel, 1.65 mm wall (seed 001
-//! §3.1), RBE2 end rings tied to centre master nodes.
-#![allow(dead_code)]
+//! `cargo run -p clonk-fem --example gen_meshes`; mean radius R from the
+//! polar inertia and length L from the mass of Gnanakumarr et al. 2005
+//! (seed 001) Table 1 by the thin-tube formulas of tests/table1.rs), steel,
+//! 1.65 mm wall (seed 001 §3.1), RBE2 end rings tied to centre master
+//! nodes.
+#![allow(
+    dead_code,
+    reason = "each test binary uses its own subset of the shared set-up"
+)]
 
 use std::path::PathBuf;
 
