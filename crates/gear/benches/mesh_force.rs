@@ -5,8 +5,8 @@
 
 use clonk_gear::canonical::seed001_fourth;
 use clonk_gear::{
-    ContactLaw, ContactMemory, GearMesh, HelixHand, MeshInput, MeshOutput, MeshStiffness,
-    StiffnessVariation,
+    ContactLaw, ContactMemory, GearMesh, HelixHand, IsoMeshOptions, MeshInput, MeshOutput,
+    MeshStiffness, StiffnessVariation,
 };
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -21,10 +21,12 @@ fn bench(c: &mut Criterion) {
     };
     let mesh = GearMesh::from_iso(
         &s,
-        StiffnessVariation::ContactLines,
-        0.21,
-        HelixHand::Right,
-        law,
+        &IsoMeshOptions {
+            variation: StiffnessVariation::ContactLines,
+            roll_phase: 0.21,
+            hand: HelixHand::Right,
+            law,
+        },
     )
     .expect("valid mesh");
     let [r1, r2] = mesh.radius;

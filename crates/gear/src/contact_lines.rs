@@ -101,7 +101,10 @@ impl ContactLines {
         self.eps_alpha * self.full_line()
     }
 
-    /// Closed-form minimum of L over a period (m), `iso6336.md` §2.
+    /// Closed-form minimum of L over a period (m), in terms of
+    /// n_r = frac(ε_α), n_a = frac(ε_β): the lowest kink of the
+    /// piecewise-linear L(u) (checked against the kinks in
+    /// `tests/stiffness_curve.rs`).
     pub fn min_closed_form(&self) -> f64 {
         let b = self.face_width;
         let ea = self.eps_alpha;
@@ -118,7 +121,8 @@ impl ContactLines {
         }
     }
 
-    /// Closed-form maximum of L over a period (m), `iso6336.md` §2.
+    /// Closed-form maximum of L over a period (m), the highest kink of L(u)
+    /// (see [`Self::min_closed_form`]).
     pub fn max_closed_form(&self) -> f64 {
         let b = self.face_width;
         let ea = self.eps_alpha;

@@ -125,18 +125,32 @@ impl GearPairElement {
     }
 }
 
-/// Writes the wrench Jacobian of torques `T_g z_g` on gear markers (1, 3)
-/// with reactions on reference markers (0, 2), given ∂T_g/∂φ_h, ∂T_g/∂ω_h.
-#[allow(clippy::too_many_arguments)]
-fn torque_jacobian(
-    tw: &[Twist; 2],
+/// Shaft torques on the two gears and their partial derivatives.
+#[derive(Clone, Copy, Debug)]
+struct ShaftTorques {
+    /// T_g (N·m).
     torque: [f64; 2],
-    dt_dphi: [[f64; 2]; 2],
-    dt_domega: [[f64; 2]; 2],
-    c_k: f64,
-    c_c: f64,
-    out: &mut [f64],
-) {
+    /// ∂T_g/∂φ_h, row g.
+    dphi: [[f64; 2]; 2],
+    /// ∂T_g/∂ω_h, row g.
+    domega: [[f64; 2]; 2],
+}
+
+impl ShaftTorques {
+    fn of_mesh(o: &MeshOutput) -> Self {
+        Self {
+            torque: o.torque,
+            dphi: o.dtorque_dphi,
+            domega: o.dtorque_domega,
+        }
+    }
+}
+
+/// Writes the wrench Jacobian of torques `T_g z_g` on gear markers (1, 3)
+/// with reactions on reference markers (0, 2), scaled by the integrator's
+/// coefficients `c_k` (position) and `c_c` (velocity).
+fn torque_jacobian(tw: &[Twist; 2], t: &ShaftTorques, c_k: f64, c_c: f64, out: &mut [f64]) {
+    let (torque, dt_dphi, dt_domega) = (t.torque, t.dphi, t.domega);
     let n = 24;
     out[..n * n].iter_mut().for_each(|x| *x = 0.0);
     // Gradient of φ_h and ω_h with respect to each marker's (δp, δφ, v, ω).
@@ -212,15 +226,7 @@ impl ForceElement for GearPairElement {
         };
         let mut o = MeshOutput::default();
         self.mesh.evaluate_into(&input, &self.memory, &mut o);
-        torque_jacobian(
-            &tw,
-            o.torque,
-            o.dtorque_dphi,
-            o.dtorque_domega,
-            c_k,
-            c_c,
-            out,
-        );
+        torque_jacobian(&tw, &ShaftTorques::of_mesh(&o), c_k, c_c, out);
     }
 }
 
@@ -347,6 +353,11 @@ impl ForceElement for MeshFriction {
             domega[g][h] = -mu * sg * o.dtorque_domega[g][h] * th;
         }
         domega[g][g] -= mu * o.torque[g].abs() * (1.0 - th * th) / self.smoothing;
-        torque_jacobian(&tw, torque, dphi, domega, c_k, c_c, out);
+        let friction = ShaftTorques {
+            torque,
+            dphi,
+            domega,
+        };
+        torque_jacobian(&tw, &friction, c_k, c_c, out);
     }
 }

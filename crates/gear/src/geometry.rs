@@ -6,8 +6,10 @@ use crate::error::{require, GearError};
 ///
 /// SI units: lengths in m, angles in rad, moduli of elasticity in Pa,
 /// torque in N·m. Index 0 is the pinion (the driving gear in the drive
-/// direction), index 1 the wheel. `Default` is the proposed second gear set
-/// of the seed-001 gearbox (`/work/shared/reference/iso6336.md` §4).
+/// direction), index 1 the wheel. `Default` is the second gear set of the
+/// project's proposed seed-001 gearbox ([`crate::canonical::seed001_second`];
+/// assumptions except the backlash, models/gear_second.toml gives each
+/// number's provenance).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GearPairGeometry {
     /// Numbers of teeth z1, z2.

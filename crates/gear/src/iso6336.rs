@@ -115,10 +115,41 @@ pub fn inverse_involute(v: f64) -> f64 {
     a
 }
 
-impl MeshStiffness {
-    /// Computes all ISO 6336-1 method B quantities of a gear pair.
-    pub fn compute(g: &GearPairGeometry) -> Result<Self, GearError> {
-        g.validate()?;
+/// The transverse geometry of the pair that the stiffness needs (ISO 21771
+/// relations), with the contact ratios.
+struct TransverseGeometry {
+    /// Base helix angle β_b (rad).
+    beta_b: f64,
+    /// Transverse pressure angle α_t (rad).
+    alpha_t: f64,
+    /// Transverse module m_t (m).
+    mt: f64,
+    /// Reference diameters (m).
+    d: [f64; 2],
+    /// Base diameters (m).
+    db: [f64; 2],
+    /// Reference centre distance (m).
+    a: f64,
+    /// Working transverse pressure angle α_wt (rad).
+    alpha_wt: f64,
+    /// Working centre distance (m).
+    aw: f64,
+    /// Tip diameters (m).
+    da: [f64; 2],
+    /// Transverse base pitch (m).
+    p_bt: f64,
+    /// Axial pitch (m), infinite for spur gears.
+    p_x: f64,
+    /// Length of the path of contact (m).
+    g_alpha: f64,
+    /// Transverse contact ratio.
+    eps_alpha: f64,
+    /// Overlap ratio.
+    eps_beta: f64,
+}
+
+impl TransverseGeometry {
+    fn of(g: &GearPairGeometry) -> Result<Self, GearError> {
         let pi = std::f64::consts::PI;
         let [z1, z2] = [f64::from(g.teeth[0]), f64::from(g.teeth[1])];
         let [x1, x2] = g.profile_shift;
@@ -126,8 +157,6 @@ impl MeshStiffness {
         let an = g.pressure_angle;
         let beta = g.helix_angle;
         let b = g.face_width;
-
-        // Geometry (ISO 21771 relations).
         let beta_b = (beta.sin() * an.cos()).asin();
         let alpha_t = (an.tan() / beta.cos()).atan();
         let mt = mn / beta.cos();
@@ -192,40 +221,75 @@ impl MeshStiffness {
         }
         let eps_beta = b * beta.sin() / (pi * mn);
 
-        // Virtual teeth and flexibility q′ (mm·µm/N in the ISO polynomial).
-        let zv = beta_b.cos().powi(2) * beta.cos();
-        let z_n = [z1 / zv, z2 / zv];
-        let c = Q_COEFFICIENTS;
-        let q_iso = c[0]
-            + c[1] / z_n[0]
-            + c[2] / z_n[1]
-            + c[3] * x1
-            + c[4] * x1 / z_n[0]
-            + c[5] * x2
-            + c[6] * x2 / z_n[1]
-            + c[7] * x1 * x1
-            + c[8] * x2 * x2;
-        require(
-            q_iso > 0.0,
-            "profile_shift",
-            x1,
-            "q' polynomial not positive",
-        )?;
-        let q_prime = q_iso / ISO_STIFFNESS_UNIT;
-        let c_th = 1.0 / q_prime;
+        Ok(Self {
+            beta_b,
+            alpha_t,
+            mt,
+            d,
+            db,
+            a,
+            alpha_wt,
+            aw,
+            da,
+            p_bt,
+            p_x,
+            g_alpha,
+            eps_alpha,
+            eps_beta,
+        })
+    }
+}
 
-        // Corrections.
+/// The minimum flexibility of one tooth pair q′ (mm·µm/N, ISO 6336-1:2019
+/// method B polynomial in the virtual teeth and the profile shifts).
+fn minimum_flexibility(z_n: [f64; 2], profile_shift: [f64; 2]) -> Result<f64, GearError> {
+    let [x1, x2] = profile_shift;
+    let c = Q_COEFFICIENTS;
+    let q_iso = c[0]
+        + c[1] / z_n[0]
+        + c[2] / z_n[1]
+        + c[3] * x1
+        + c[4] * x1 / z_n[0]
+        + c[5] * x2
+        + c[6] * x2 / z_n[1]
+        + c[7] * x1 * x1
+        + c[8] * x2 * x2;
+    require(
+        q_iso > 0.0,
+        "profile_shift",
+        x1,
+        "q' polynomial not positive",
+    )?;
+    Ok(q_iso)
+}
+
+/// The correction factors of c′ (ISO 6336-1:2019 method B).
+struct Corrections {
+    /// Gear blank factor C_R.
+    c_r: f64,
+    /// Basic rack factor C_B.
+    c_b: f64,
+    /// E / E_steel.
+    material_factor: f64,
+    /// Light-load factor (1 above 100 N/mm).
+    light_load_factor: f64,
+}
+
+impl Corrections {
+    /// The factors of pair `g` with pinion reference diameter `d1` (m).
+    fn of(g: &GearPairGeometry, d1: f64) -> Self {
+        let b = g.face_width;
         let web = g.web_ratio.clamp(0.2, 1.2);
         let rim = g.rim_ratio.max(1.0);
         let c_r = 1.0 + web.ln() / (5.0 * (rim / 5.0).exp());
-        let alpha_pn_deg = an.to_degrees();
+        let alpha_pn_deg = g.pressure_angle.to_degrees();
         let c_b = (1.0 + 0.5 * (1.2 - g.dedendum)) * (1.0 - 0.02 * (20.0 - alpha_pn_deg));
         let [e1, e2] = g.young_modulus;
         let material_factor = (2.0 * e1 * e2 / (e1 + e2)) / E_STEEL_ISO;
         let light_load_factor = match g.pinion_torque {
             Some(t1) => {
                 // F_t K_A / b in N/mm.
-                let ft = 2.0 * t1.abs() / d[0];
+                let ft = 2.0 * t1.abs() / d1;
                 let w = ft * g.application_factor / b * 1e-3;
                 if w < 100.0 {
                     (w / 100.0).powf(0.25)
@@ -235,6 +299,50 @@ impl MeshStiffness {
             }
             None => 1.0,
         };
+        Self {
+            c_r,
+            c_b,
+            material_factor,
+            light_load_factor,
+        }
+    }
+}
+
+impl MeshStiffness {
+    /// Computes all ISO 6336-1 method B quantities of a gear pair.
+    pub fn compute(g: &GearPairGeometry) -> Result<Self, GearError> {
+        g.validate()?;
+        let TransverseGeometry {
+            beta_b,
+            alpha_t,
+            mt,
+            d,
+            db,
+            a,
+            alpha_wt,
+            aw,
+            da,
+            p_bt,
+            p_x,
+            g_alpha,
+            eps_alpha,
+            eps_beta,
+        } = TransverseGeometry::of(g)?;
+        let [z1, z2] = [f64::from(g.teeth[0]), f64::from(g.teeth[1])];
+        let beta = g.helix_angle;
+        let b = g.face_width;
+
+        // Virtual teeth and flexibility q′ (mm·µm/N in the ISO polynomial).
+        let zv = beta_b.cos().powi(2) * beta.cos();
+        let z_n = [z1 / zv, z2 / zv];
+        let q_prime = minimum_flexibility(z_n, g.profile_shift)? / ISO_STIFFNESS_UNIT;
+        let c_th = 1.0 / q_prime;
+        let Corrections {
+            c_r,
+            c_b,
+            material_factor,
+            light_load_factor,
+        } = Corrections::of(g, d[0]);
         let cos_beta = beta.cos();
         let c_prime = c_th * C_M * c_r * c_b * cos_beta * material_factor * light_load_factor;
         let c_gamma_alpha = c_prime * (0.75 * eps_alpha + 0.25);

@@ -20,9 +20,20 @@
 //! [`GearMesh::evaluate_into`] per solver evaluation, with
 //! [`ContactMemory::observe`] after each accepted step.
 //!
-//! References: ISO 6336-1 method B (via `/work/shared/reference/iso6336.md`);
-//! seed 001 (Menday, Rahnejat et al., clonk) eq. 10-12; seed 000 (Gurm et
-//! al., SAE 2007-01-2233) eq. 4-5; Hunt & Crossley (1975).
+//! # References
+//! - ISO 6336-1:2019 method B: single stiffness c′, mesh stiffness c_γα,
+//!   c_γβ and their correction factors (`iso6336`); ISO 21771 for the
+//!   cylindrical-gear geometry it needs.
+//! - ISO/TR 6336-30, Example 1: the worked example of the tests
+//!   ([`canonical::iso_tr_6336_30_example_1`]).
+//! - Seed 001: Gnanakumarr, Theodossiades, Rahnejat, Menday 2005,
+//!   "Impact-induced vibration in vehicular driveline systems: theoretical
+//!   and experimental investigations", Proc. IMechE Part K 219; eq. 10-12
+//!   (stiffness, contact lines, mesh periodicity), Table 3 (backlash).
+//! - Seed 000: Gurm, Chen, Keyvanmanesh, Abe, Crowther, Singh 2007,
+//!   "Transient clunk response of a driveline system", SAE 2007-01-2233;
+//!   eq. 3 (bearing friction), eq. 4-5 (lash mesh).
+//! - Hunt & Crossley 1975 (impact damping).
 //!
 //! ```
 //! use clonk_gear::{GearPairGeometry, MeshStiffness, GearReport};
@@ -54,6 +65,6 @@ pub use geometry::GearPairGeometry;
 pub use iso6336::{
     inverse_involute, involute, MeshStiffness, C_M, E_STEEL_ISO, ISO_STIFFNESS_UNIT, Q_COEFFICIENTS,
 };
-pub use mesh::{GearMesh, LineForce, MeshInput, MeshOutput, MeshStiffnessModel};
+pub use mesh::{GearMesh, IsoMeshOptions, LineForce, MeshInput, MeshOutput, MeshStiffnessModel};
 pub use report::{write_stiffness_csv, GearReport};
-pub use spatial::{FlankAction, HelixHand, MeshWrench, SpatialMesh, Vec3};
+pub use spatial::{FlankAction, HelixHand, MeshWrench, ParallelHelicalPair, SpatialMesh};

@@ -4,7 +4,8 @@ use crate::contact::{dead_zone, hunt_crossley_factor, ContactLaw, ContactMemory,
 use crate::contact_lines::{StiffnessCurve, StiffnessVariation};
 use crate::error::{require, GearError};
 use crate::iso6336::MeshStiffness;
-use crate::spatial::{HelixHand, MeshWrench, SpatialMesh};
+use crate::spatial::{HelixHand, MeshWrench, ParallelHelicalPair, SpatialMesh};
+use clonk_mbd::rotation::V3;
 
 /// Mesh stiffness along the line of action.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,6 +90,21 @@ pub struct LineForce {
     pub state: ContactState,
 }
 
+/// How [`GearMesh::from_iso`] turns an ISO stiffness into a mesh law.
+/// `Default`: contact-line stiffness, phase 0, right-hand pinion, the
+/// default contact law.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IsoMeshOptions {
+    /// Contact-line stiffness k(θ1) or its mean.
+    pub variation: StiffnessVariation,
+    /// Mesh phase u0 at φ1 = 0 (mesh periods).
+    pub roll_phase: f64,
+    /// Hand of the pinion's helix (sets the sign of the axial force).
+    pub hand: HelixHand,
+    /// Contact law.
+    pub law: ContactLaw,
+}
+
 /// One gear mesh: radii, backlash, stiffness, contact law, and the spatial
 /// line-of-action geometry for bearing forces.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -113,29 +129,22 @@ impl GearMesh {
     /// backlash 2b = j_bn / cos β_b on the transverse line of action,
     /// k(θ1) = c_γα b L/L̄ (or its mean). The spatial frame is mesh-local:
     /// pinion centre at the origin, wheel centre on +x, pinion axis +z.
-    /// `roll_phase` is the mesh phase u0 at φ1 = 0 (mesh periods).
-    pub fn from_iso(
-        iso: &MeshStiffness,
-        variation: StiffnessVariation,
-        roll_phase: f64,
-        hand: HelixHand,
-        law: ContactLaw,
-    ) -> Result<Self, GearError> {
-        let curve = iso.curve(variation, roll_phase);
-        let spatial = SpatialMesh::parallel_helical(
-            [0.0; 3],
-            [0.0, 0.0, 1.0],
-            [1.0, 0.0, 0.0],
-            [0.5 * iso.working_diameter[0], 0.5 * iso.working_diameter[1]],
-            iso.alpha_wt,
-            iso.beta_b,
-            hand,
-        );
+    pub fn from_iso(iso: &MeshStiffness, opts: &IsoMeshOptions) -> Result<Self, GearError> {
+        let curve = iso.curve(opts.variation, opts.roll_phase);
+        let spatial = SpatialMesh::parallel_helical(&ParallelHelicalPair {
+            pinion_centre: V3::zeros(),
+            axis: V3::z(),
+            toward_wheel: V3::x(),
+            working_radius: [0.5 * iso.working_diameter[0], 0.5 * iso.working_diameter[1]],
+            alpha_wt: iso.alpha_wt,
+            beta_b: iso.beta_b,
+            hand: opts.hand,
+        });
         Self::new(
             iso.base_radius(),
             iso.backlash_transverse,
             MeshStiffnessModel::Curve(curve),
-            law,
+            opts.law,
             spatial,
         )
     }

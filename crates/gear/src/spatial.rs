@@ -1,38 +1,9 @@
 //! The mesh force as a 3-D force and moment on each gear body, for a 3-D
-//! solver, and the bearing reactions that hold each gear centre.
+//! solver, and the bearing reactions that hold each gear centre. Vectors
+//! are nalgebra's (`clonk_mbd::rotation::V3`), in whatever frame the
+//! caller places the pair (world or mesh-local).
 
-/// A 3-vector in whatever frame the caller uses (world or mesh-local).
-pub type Vec3 = [f64; 3];
-
-#[inline]
-fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline]
-fn dot(a: Vec3, b: Vec3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-fn axpy(s: f64, a: Vec3, b: Vec3) -> Vec3 {
-    [s * a[0] + b[0], s * a[1] + b[1], s * a[2] + b[2]]
-}
-
-#[inline]
-fn unit(a: Vec3) -> Vec3 {
-    let n = dot(a, a).sqrt();
-    [a[0] / n, a[1] / n, a[2] / n]
-}
+use clonk_mbd::rotation::V3;
 
 /// Hand of the pinion's helix (the wheel has the other hand).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -62,9 +33,9 @@ impl HelixHand {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FlankAction {
     /// Point of application (m).
-    pub point: Vec3,
+    pub point: V3,
     /// Force on the wheel per unit F.
-    pub direction: Vec3,
+    pub direction: V3,
 }
 
 /// Line-of-action geometry of a gear pair in one frame.
@@ -77,9 +48,9 @@ pub struct FlankAction {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpatialMesh {
     /// Gear centres c1, c2 (m): the points whose bearings react the force.
-    pub centre: [Vec3; 2],
+    pub centre: [V3; 2],
     /// Positive rotation axes (unit) of pinion and wheel.
-    pub axis: [Vec3; 2],
+    pub axis: [V3; 2],
     /// Drive flank (F > 0).
     pub drive: FlankAction,
     /// Coast flank (F < 0).
@@ -90,56 +61,59 @@ pub struct SpatialMesh {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MeshWrench {
     /// Tooth force on pinion and wheel (N).
-    pub force: [Vec3; 2],
+    pub force: [V3; 2],
     /// Tooth moment on pinion and wheel about their centres (N·m).
-    pub moment: [Vec3; 2],
+    pub moment: [V3; 2],
     /// Bearing reaction force on each gear, −force (N).
-    pub bearing_force: [Vec3; 2],
+    pub bearing_force: [V3; 2],
     /// Bearing reaction moment on each gear: minus the tooth moment's part
     /// normal to the gear axis (the tilting moment of the radial and axial
     /// tooth forces; the axial part is the shaft torque) (N·m).
-    pub bearing_moment: [Vec3; 2],
+    pub bearing_moment: [V3; 2],
+}
+
+/// Where an external parallel-axis helical (or spur) pair sits and how
+/// its teeth are cut: the input of [`SpatialMesh::parallel_helical`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParallelHelicalPair {
+    /// Pinion centre c1 (m).
+    pub pinion_centre: V3,
+    /// Pinion positive rotation axis (any length).
+    pub axis: V3,
+    /// Any vector with a component normal to `axis` pointing from the
+    /// pinion to the wheel centre.
+    pub toward_wheel: V3,
+    /// Working pitch radii r_w1, r_w2 (m).
+    pub working_radius: [f64; 2],
+    /// Working transverse pressure angle α_wt (rad).
+    pub alpha_wt: f64,
+    /// Base helix angle β_b (rad), 0 for spur gears.
+    pub beta_b: f64,
+    /// Hand of the pinion's helix.
+    pub hand: HelixHand,
 }
 
 impl SpatialMesh {
     /// An external parallel-axis helical (or spur) pair.
     ///
-    /// `pinion_centre`, `axis` (pinion positive rotation axis) and
-    /// `toward_wheel` (any vector with a component normal to `axis`
-    /// pointing from the pinion to the wheel centre) place it; the radii
-    /// are the working pitch radii r_w1, r_w2 (m), `alpha_wt` the working
-    /// transverse pressure angle and `beta_b` the base helix angle (rad).
-    /// Both flanks act at the pitch point at mid-face; transverse unit
-    /// direction cos α_wt t ± sin α_wt e_c (t = axis × e_c), axial part
+    /// Both flanks act at the pitch point at mid-face (on the line of
+    /// centres at `r_w1` from the pinion centre); transverse unit direction
+    /// cos α_wt t ± sin α_wt e_c (t = axis × e_c), axial part
     /// −hand · tan β_b · axis (a right-hand pinion driving positively is
     /// pushed along +axis, like a screw driven into a nut).
-    #[allow(clippy::too_many_arguments)]
-    pub fn parallel_helical(
-        pinion_centre: Vec3,
-        axis: Vec3,
-        toward_wheel: Vec3,
-        working_radius: [f64; 2],
-        alpha_wt: f64,
-        beta_b: f64,
-        hand: HelixHand,
-    ) -> Self {
-        let a = unit(axis);
-        let e_c = unit(axpy(-dot(toward_wheel, a), a, toward_wheel));
-        let t = cross(a, e_c);
-        let (s, c) = alpha_wt.sin_cos();
-        let ax = -hand.sign() * beta_b.tan();
-        let pitch_point = axpy(working_radius[0], e_c, pinion_centre);
-        let wheel_centre = axpy(working_radius[0] + working_radius[1], e_c, pinion_centre);
-        let dir = |radial: f64| {
-            [
-                c * t[0] + radial * e_c[0] + ax * a[0],
-                c * t[1] + radial * e_c[1] + ax * a[1],
-                c * t[2] + radial * e_c[2] + ax * a[2],
-            ]
-        };
+    pub fn parallel_helical(pair: &ParallelHelicalPair) -> Self {
+        let a = pair.axis.normalize();
+        let e_c = (a * -pair.toward_wheel.dot(&a) + pair.toward_wheel).normalize();
+        let t = a.cross(&e_c);
+        let (s, c) = pair.alpha_wt.sin_cos();
+        let ax = -pair.hand.sign() * pair.beta_b.tan();
+        let [r1, r2] = pair.working_radius;
+        let pitch_point = e_c * r1 + pair.pinion_centre;
+        let wheel_centre = e_c * (r1 + r2) + pair.pinion_centre;
+        let dir = |radial: f64| t * c + e_c * radial + a * ax;
         Self {
-            centre: [pinion_centre, wheel_centre],
-            axis: [a, [-a[0], -a[1], -a[2]]],
+            centre: [pair.pinion_centre, wheel_centre],
+            axis: [a, -a],
             drive: FlankAction {
                 point: pitch_point,
                 direction: dir(s),
@@ -158,14 +132,13 @@ impl SpatialMesh {
     /// real geometry with [`SpatialMesh::parallel_helical`]-like data
     /// through the public fields instead.
     pub fn tangential(radius: [f64; 2]) -> Self {
-        let point = [radius[0], 0.0, 0.0];
         let flank = FlankAction {
-            point,
-            direction: [0.0, 1.0, 0.0],
+            point: V3::new(radius[0], 0.0, 0.0),
+            direction: V3::y(),
         };
         Self {
-            centre: [[0.0; 3], [radius[0] + radius[1], 0.0, 0.0]],
-            axis: [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]],
+            centre: [V3::zeros(), V3::new(radius[0] + radius[1], 0.0, 0.0)],
+            axis: [V3::z(), V3::new(0.0, 0.0, -1.0)],
             drive: flank,
             coast: flank,
         }
@@ -180,22 +153,15 @@ impl SpatialMesh {
         } else {
             &self.coast
         };
-        let f2 = [
-            force * flank.direction[0],
-            force * flank.direction[1],
-            force * flank.direction[2],
-        ];
-        let f1 = [-f2[0], -f2[1], -f2[2]];
-        let f = [f1, f2];
-        for (i, fi) in f.iter().enumerate() {
-            let fi = *fi;
-            let m = cross(sub(flank.point, self.centre[i]), fi);
-            let along = dot(m, self.axis[i]);
-            let tilt = axpy(-along, self.axis[i], m);
+        let f2 = flank.direction * force;
+        for (i, fi) in [-f2, f2].into_iter().enumerate() {
+            let m = (flank.point - self.centre[i]).cross(&fi);
+            let along = m.dot(&self.axis[i]);
+            let tilt = self.axis[i] * -along + m;
             out.force[i] = fi;
             out.moment[i] = m;
-            out.bearing_force[i] = [-fi[0], -fi[1], -fi[2]];
-            out.bearing_moment[i] = [-tilt[0], -tilt[1], -tilt[2]];
+            out.bearing_force[i] = -fi;
+            out.bearing_moment[i] = -tilt;
         }
     }
 }

@@ -1,5 +1,5 @@
-//! Reference: the ISO 6336-1 correction factors as written in
-//! `/work/shared/reference/iso6336.md` §1, evaluated by hand:
+//! Reference: the correction factors of ISO 6336-1:2019 method B,
+//! evaluated by hand:
 //! C_R = 1 + ln(b_s/b) / (5 exp(s_R / (5 m_n))), b_s/b clamped to
 //! [0.2, 1.2], s_R/m_n ≥ 1; material factor E/206 GPa with
 //! E = 2E1E2/(E1+E2); light load c′ · [(F_t K_A / b)/100 N/mm]^0.25 below

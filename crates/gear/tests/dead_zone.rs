@@ -9,7 +9,7 @@
 
 use clonk_gear::{ContactLaw, ContactMemory, ContactState, GearMesh, MeshInput, MeshOutput};
 
-const K: f64 = 3.28e8; // N/m, mean k of the second set (iso6336.md §4)
+const K: f64 = 3.28e8; // N/m, mean k of the second set (tests/seed_sets.rs)
 const LASH: f64 = 80.6e-6; // m, j_bt of the second set
 const R: [f64; 2] = [0.0291, 0.0404]; // m, base radii of the second set
 
@@ -115,9 +115,9 @@ fn continuous_at_the_edges_at_any_closing_speed() {
 
 #[test]
 fn never_pulls() {
-    // Reference: iso6336.md §5, clip F ≥ 0 (no adhesion). Exactly 0 N.
+    // Reference: the law's clip [·]⁺ (ContactLaw docs: no adhesion). Exactly 0 N.
     // Fast separation: Hunt–Crossley's (1 + χ ṗ/v_i) goes negative, the
-    // force is clipped to zero (no adhesion, iso6336.md §5).
+    // force is clipped to zero (no adhesion, ContactLaw docs).
     let b = 0.5 * LASH;
     let m = mesh(damped_law());
     let mem = ContactMemory {

@@ -7,10 +7,12 @@
 //! calibrated linear Hunt–Crossley law exceeds π by 0.47 % at e = 0.8 and
 //! 4.6 % at e = 0.5 (a second-order effect of χ, from a separate
 //! RK4 integration of y″ + y(1 + χ y′) = 0), hence the duration tolerances.
-//! Data: k = 3.28e8 N/m (mean k of the second set, iso6336.md §4), radii
+//! Data: k = 3.28e8 N/m (mean k = c_γα b of the second set,
+//! tests/seed_sets.rs), radii
 //! of the second set (29.1, 40.4 mm), J = 0.08 kg·m² each: M_i = J_i/R_i²
 //! = 94.47, 49.01 kg, m_eff = 32.27 kg, T_c = π·sqrt(m_eff/k) = 0.985 ms,
-//! at the short end of the 1-5 ms impacts of seed 001 (data sheet, Table 4).
+//! at the short end of the 1-5 ms impacts of Gnanakumarr et al. 2005
+//! (seed 001, Table 4).
 //!
 //! Integration: classical RK4 with a fixed step of T_c/4000. The force is
 //! C⁰ at contact entry and exit (that is what the law guarantees) and
@@ -20,7 +22,9 @@
 //! tolerance on e. Momentum J1ω1/R1 + J2ω2/R2 is conserved exactly by the
 //! torque pair (T1 = −R1 F, T2 = R2 F), which RK4 keeps to rounding.
 
-use clonk_gear::{ContactLaw, ContactMemory, ContactState, GearMesh, MeshInput, MeshOutput};
+use clonk_gear::{
+    ContactLaw, ContactMemory, ContactState, GearMesh, IsoMeshOptions, MeshInput, MeshOutput,
+};
 
 const K: f64 = 3.28e8;
 const R: [f64; 2] = [0.0291, 0.0404];
@@ -221,10 +225,12 @@ fn rebound_with_contact_line_stiffness_at_speed() {
     for (e, phase) in [(0.8, 0.0), (0.8, 0.4), (0.6, 0.7)] {
         let m = GearMesh::from_iso(
             &s,
-            StiffnessVariation::ContactLines,
-            phase,
-            HelixHand::Right,
-            law(e),
+            &IsoMeshOptions {
+                variation: StiffnessVariation::ContactLines,
+                roll_phase: phase,
+                hand: HelixHand::Right,
+                law: law(e),
+            },
         )
         .unwrap();
         let r = impact_with(&m, s.k_mean, 0.3, omega2);

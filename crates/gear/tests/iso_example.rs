@@ -1,6 +1,9 @@
 //! Reference: ISO/TR 6336-30 Example 1 (single helical case-carburised pair),
-//! as transcribed in `/work/shared/reference/iso6336.md` §3 (from the public
-//! gfsReboucas/Drivetrain `MATISO_6336.m`, `example_01`). Units: ISO, mm and
+//! as transcribed in the public repository gfsReboucas/Drivetrain
+//! (`MATISO_6336.m`, `example_01`): z_n 18.905/114.543, c′_th 17.85584,
+//! c′ 12.37047, c_γα 17.46485, c_γβ 14.84512 N/(mm·µm); α_t 20.7197°,
+//! α_wt 21.0661°, β_b 14.8245°, p_bt 24.4302 mm, g_α 37.851 mm,
+//! ε_β 1.0834. Units: ISO, mm and
 //! N/(mm·µm). Tolerances: 1e-5 relative on c′_th and c′ (the reference gives
 //! 7 significant digits and both follow from geometry without any tip
 //! convention); 2e-4 on c_γα, c_γβ (the reference tips give ε_α = 1.54909,
@@ -18,7 +21,7 @@ fn iso() -> MeshStiffness {
 
 #[test]
 fn virtual_teeth_and_single_stiffness() {
-    // ISO/TR 6336-30 Ex. 1 (iso6336.md §3 table): z_n, c′_th, c′, C_B.
+    // ISO/TR 6336-30 Ex. 1 (header): z_n, c′_th, c′, C_B.
     let s = iso();
     // z_n to 5 significant digits: half a unit in the last digit.
     assert_rel("z_n1", s.z_n[0], 18.905, 0.0005 / 18.905);
@@ -34,7 +37,7 @@ fn virtual_teeth_and_single_stiffness() {
 
 #[test]
 fn contact_ratios_and_mesh_stiffness() {
-    // ISO/TR 6336-30 Ex. 1 (iso6336.md §3): ε_α (nominal tips), ε_β, c_γα, c_γβ.
+    // ISO/TR 6336-30 Ex. 1 (header): ε_α (nominal tips), ε_β, c_γα, c_γβ.
     let s = iso();
     assert_rel(
         "eps_alpha (nominal tips)",
@@ -59,7 +62,7 @@ fn contact_ratios_and_mesh_stiffness() {
 
 #[test]
 fn derived_geometry() {
-    // ISO/TR 6336-30 Ex. 1 derived geometry row (iso6336.md §3), degrees and mm.
+    // ISO/TR 6336-30 Ex. 1 derived geometry (header), degrees and mm.
     let s = iso();
     assert_rel(
         "alpha_t",
@@ -85,7 +88,7 @@ fn report_is_in_iso_units() {
     assert_rel("report c_prime", r.c_prime, 12.37047, 1e-5);
     assert_rel("report c_th", r.c_th, 17.85584, 1e-5);
     assert_rel("report q_prime", r.q_prime, 1.0 / 17.85584, 1e-5);
-    // L̄ = ε_α b / cos β_b = 1.5493 · 100 mm / cos 14.8245° (iso6336.md §2).
+    // L̄ = ε_α b / cos β_b = 1.5493 · 100 mm / cos 14.8245° (the mean of L(u)).
     let l_mean = 1.5493 * 100.0 / 14.8245_f64.to_radians().cos();
     assert_rel("report L_mean", r.l_mean, l_mean, 1e-4);
 }

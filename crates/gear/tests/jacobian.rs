@@ -12,8 +12,8 @@
 mod common;
 use clonk_gear::canonical::seed001_fourth;
 use clonk_gear::{
-    ContactLaw, ContactMemory, ContactState, GearMesh, HelixHand, MeshInput, MeshOutput,
-    MeshStiffness, StiffnessVariation,
+    ContactLaw, ContactMemory, ContactState, GearMesh, HelixHand, IsoMeshOptions, MeshInput,
+    MeshOutput, MeshStiffness, StiffnessVariation,
 };
 use common::central_difference;
 
@@ -27,10 +27,12 @@ fn mesh() -> GearMesh {
     };
     GearMesh::from_iso(
         &s,
-        StiffnessVariation::ContactLines,
-        0.21,
-        HelixHand::Right,
-        law,
+        &IsoMeshOptions {
+            variation: StiffnessVariation::ContactLines,
+            roll_phase: 0.21,
+            hand: HelixHand::Right,
+            law,
+        },
     )
     .unwrap()
 }

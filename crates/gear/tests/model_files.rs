@@ -1,7 +1,8 @@
-//! Reference: `/work/shared/reference/iso6336.md` §4 (proposed seed-001
-//! gear data: ε_α, ε_β, c′, c_γα, mean k, j_bt) and seed 001 Table 3
+//! Reference: the hand-evaluated ISO 6336-1:2019 method B figures of the
+//! project's proposed seed-001 gear sets (ε_α, ε_β, c′, c_γα, mean k, j_bt;
+//! the same as tests/seed_sets.rs) and Gnanakumarr et al. 2005 Table 3
 //! (backlash 63 µm, 75 µm). The model files models/gear_fourth.toml and
-//! models/gear_second.toml must reproduce that table: they use a_w = 75 mm
+//! models/gear_second.toml must reproduce those figures: they use a_w = 75 mm
 //! and tips rounded to 0.01 mm where the table used the zero-backlash
 //! distance (74.998 mm) and exact tips, which moves the figures by < 0.1 %;
 //! tolerance 1e-3 relative. Every number line carries a provenance comment
@@ -52,7 +53,7 @@ fn models_dir() -> std::path::PathBuf {
 
 #[test]
 fn model_files_reproduce_the_reference_table() {
-    // iso6336.md §4 table and seed 001 Table 3 backlash (file header), 1e-3.
+    // Hand-evaluated figures and seed 001 Table 3 backlash (file header), 1e-3.
     // (file, backlash µm, ε_α, ε_β, c′, c_γα, k̄ N/µm, j_bt µm)
     for (file, jbn, ea, eb, cp, cg, k, jbt) in [
         (
@@ -103,8 +104,8 @@ fn model_files_reproduce_the_reference_table() {
 
 #[test]
 fn every_number_has_provenance() {
-    // Reference: the driveline data sheet's rule (every number in models/
-    // says where it came from) and DESIGN.md's 13 [gear_pair] keys.
+    // Reference: the project rule for models/ (every number says where it
+    // came from, header of this file) and DESIGN.md's 13 [gear_pair] keys.
     for file in ["gear_fourth.toml", "gear_second.toml"] {
         let text = std::fs::read_to_string(models_dir().join(file)).unwrap();
         let lines: Vec<&str> = text.lines().collect();

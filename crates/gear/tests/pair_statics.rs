@@ -11,7 +11,8 @@
 
 use clonk_gear::canonical::seed001_fourth;
 use clonk_gear::{
-    ContactLaw, GearMesh, GearPairElement, HelixHand, MeshStiffness, StiffnessVariation,
+    ContactLaw, GearMesh, GearPairElement, HelixHand, IsoMeshOptions, MeshStiffness,
+    StiffnessVariation,
 };
 use clonk_mbd::assembly::static_equilibrium;
 use clonk_mbd::force::{AppliedTorque, RotationalSpringDamper};
@@ -24,10 +25,12 @@ fn torque_ratio_equals_the_tooth_ratio() {
     let iso = MeshStiffness::compute(&seed001_fourth()).unwrap();
     let mesh = GearMesh::from_iso(
         &iso,
-        StiffnessVariation::ContactLines,
-        0.21,
-        HelixHand::Right,
-        ContactLaw::default(),
+        &IsoMeshOptions {
+            variation: StiffnessVariation::ContactLines,
+            roll_phase: 0.21,
+            hand: HelixHand::Right,
+            law: ContactLaw::default(),
+        },
     )
     .unwrap();
     let [rb1, rb2] = mesh.radius;

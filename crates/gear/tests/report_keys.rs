@@ -1,8 +1,8 @@
 //! Reference: the project DESIGN.md, "A gear pair": `clonk gear --json`
 //! prints exactly z_n, q_prime, c_th, C_R, C_B, c_prime, eps_alpha,
 //! eps_beta, c_gamma_alpha, c_gamma_beta, L_min, L_mean, L_max in ISO units.
-//! Values checked against ISO/TR 6336-30 Example 1 (iso6336.md §3,
-//! c′ = 12.37047 N/(mm·µm), tolerance 1e-5 as in iso_example.rs).
+//! Values checked against ISO/TR 6336-30 Example 1 (c′ = 12.37047
+//! N/(mm·µm), as transcribed in iso_example.rs; tolerance 1e-5 as there).
 
 use clonk_gear::canonical::iso_tr_6336_30_example_1;
 use clonk_gear::{GearReport, MeshStiffness};

@@ -1,10 +1,13 @@
-//! Reference: the proposed seed-001 gear data, `/work/shared/reference/
-//! iso6336.md` §4 table (ε_α, ε_β, c′, c_γα, mean k, j_bt), computed there
-//! at the zero-backlash centre distance (a_w from the profile shifts,
-//! 74.998 mm), printed to 3-4 significant digits: the tolerance is half a
-//! unit of the last printed digit. At the nominal a_w = 75 mm of the model
-//! files the figures move by less than 0.1 %, checked separately. Also seed
-//! 001 Table 3: backlash 63 µm (fourth set), 75 µm (second set).
+//! Reference: the project's proposed seed-001 gear sets (assumptions whose
+//! provenance models/gear_fourth.toml and models/gear_second.toml record)
+//! with ε_α, ε_β, c′, c_γα, mean k and j_bt evaluated by hand with
+//! ISO 6336-1:2019 method B (ISO 21771 geometry) when the sets were
+//! proposed, at the zero-backlash centre distance (a_w from the profile
+//! shifts, 74.998 mm), printed to 3-4 significant digits: the tolerance is
+//! half a unit of the last printed digit. At the nominal a_w = 75 mm of the model
+//! files the figures move by less than 0.1 %, checked separately. Also
+//! Gnanakumarr et al. 2005 (seed 001) Table 3: backlash 63 µm (fourth
+//! set), 75 µm (second set).
 
 mod common;
 use clonk_gear::canonical::{seed001_fourth, seed001_second};
@@ -53,7 +56,8 @@ fn half_unit(v: f64, decimals: i32) -> f64 {
 
 #[test]
 fn proposed_sets_match_the_reference_table() {
-    // iso6336.md §4 table, half a unit of the last printed digit (header).
+    // The hand-evaluated figures of the header, half a unit of the last
+    // printed digit.
     for r in rows() {
         let zero_backlash = GearPairGeometry {
             centre_distance: None,

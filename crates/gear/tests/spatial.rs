@@ -9,14 +9,11 @@
 mod common;
 use clonk_gear::canonical::seed001_second;
 use clonk_gear::{
-    ContactLaw, ContactMemory, GearMesh, HelixHand, MeshInput, MeshOutput, MeshStiffness,
-    MeshWrench, SpatialMesh, StiffnessVariation,
+    ContactLaw, ContactMemory, GearMesh, HelixHand, IsoMeshOptions, MeshInput, MeshOutput,
+    MeshStiffness, MeshWrench, ParallelHelicalPair, SpatialMesh, StiffnessVariation,
 };
+use clonk_mbd::rotation::V3;
 use common::assert_rel;
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
 
 #[test]
 fn helical_forces_follow_gear_statics() {
@@ -25,19 +22,19 @@ fn helical_forces_follow_gear_statics() {
     let g = seed001_second();
     let s = MeshStiffness::compute(&g).unwrap();
     // A tilted frame, to exercise the general geometry.
-    let axis = [0.0, 0.6, 0.8];
-    let toward = [1.0, 0.3, 0.0];
+    let axis = V3::new(0.0, 0.6, 0.8);
+    let toward = V3::new(1.0, 0.3, 0.0);
     let rw = [0.5 * s.working_diameter[0], 0.5 * s.working_diameter[1]];
     for hand in [HelixHand::Right, HelixHand::Left] {
-        let sm = SpatialMesh::parallel_helical(
-            [0.1, -0.2, 0.3],
+        let sm = SpatialMesh::parallel_helical(&ParallelHelicalPair {
+            pinion_centre: V3::new(0.1, -0.2, 0.3),
             axis,
-            toward,
-            rw,
-            s.alpha_wt,
-            s.beta_b,
+            toward_wheel: toward,
+            working_radius: rw,
+            alpha_wt: s.alpha_wt,
+            beta_b: s.beta_b,
             hand,
-        );
+        });
         for force in [1500.0, -700.0] {
             let mut w = MeshWrench::default();
             sm.wrench_into(force, &mut w);
@@ -47,27 +44,12 @@ fn helical_forces_follow_gear_statics() {
             }
             // Axial, radial, tangential components on the wheel.
             let a = sm.axis[0];
-            let ec = {
-                let d = [
-                    sm.centre[1][0] - sm.centre[0][0],
-                    sm.centre[1][1] - sm.centre[0][1],
-                    sm.centre[1][2] - sm.centre[0][2],
-                ];
-                let n = dot(d, d).sqrt();
-                [d[0] / n, d[1] / n, d[2] / n]
-            };
+            let ec = (sm.centre[1] - sm.centre[0]).normalize();
             let f2 = w.force[1];
-            let ft = {
-                // t = a × e_c
-                let t = [
-                    a[1] * ec[2] - a[2] * ec[1],
-                    a[2] * ec[0] - a[0] * ec[2],
-                    a[0] * ec[1] - a[1] * ec[0],
-                ];
-                dot(f2, t)
-            };
-            let fr = dot(f2, ec);
-            let fa = dot(f2, a);
+            // t = a × e_c
+            let ft = f2.dot(&a.cross(&ec));
+            let fr = f2.dot(&ec);
+            let fa = f2.dot(&a);
             // Textbook: F_t = T1 / r_w1 with T1 = r_b1 F.
             let t1 = s.base_radius()[0] * force;
             assert_rel("F_t", ft, t1 / rw[0], 1e-12);
@@ -84,21 +66,21 @@ fn helical_forces_follow_gear_statics() {
             // Moments about the axes are the kernel torques.
             assert_rel(
                 "T1",
-                dot(w.moment[0], sm.axis[0]),
+                w.moment[0].dot(&sm.axis[0]),
                 -s.base_radius()[0] * force,
                 1e-12,
             );
             assert_rel(
                 "T2",
-                dot(w.moment[1], sm.axis[1]),
+                w.moment[1].dot(&sm.axis[1]),
                 s.base_radius()[1] * force,
                 1e-12,
             );
             // Bearings carry the force and the tilting moment, not the torque.
-            assert!(dot(w.bearing_moment[0], sm.axis[0]).abs() < 1e-12 * t1.abs());
-            assert!(dot(w.bearing_moment[1], sm.axis[1]).abs() < 1e-12 * t1.abs());
+            assert!(w.bearing_moment[0].dot(&sm.axis[0]).abs() < 1e-12 * t1.abs());
+            assert!(w.bearing_moment[1].dot(&sm.axis[1]).abs() < 1e-12 * t1.abs());
             // Tilting moment of the axial force at the pitch radius: |F_a| r_w.
-            let tilt = dot(w.bearing_moment[0], w.bearing_moment[0]).sqrt();
+            let tilt = w.bearing_moment[0].dot(&w.bearing_moment[0]).sqrt();
             assert_rel("pinion tilt", tilt, fa.abs() * rw[0], 1e-12);
         }
     }
@@ -110,10 +92,12 @@ fn kernel_bearing_forces_match_its_torques() {
     let s = MeshStiffness::compute(&seed001_second()).unwrap();
     let m = GearMesh::from_iso(
         &s,
-        StiffnessVariation::Mean,
-        0.0,
-        HelixHand::Right,
-        ContactLaw::default(),
+        &IsoMeshOptions {
+            variation: StiffnessVariation::Mean,
+            roll_phase: 0.0,
+            hand: HelixHand::Right,
+            law: ContactLaw::default(),
+        },
     )
     .unwrap();
     let [r1, r2] = m.radius;
@@ -131,19 +115,21 @@ fn kernel_bearing_forces_match_its_torques() {
     assert_rel("F", o.force, s.k_mean * 10e-6, 1e-9);
     assert_rel(
         "T1 spatial",
-        dot(o.wrench.moment[0], m.spatial.axis[0]),
+        o.wrench.moment[0].dot(&m.spatial.axis[0]),
         o.torque[0],
         1e-12,
     );
     assert_rel(
         "T2 spatial",
-        dot(o.wrench.moment[1], m.spatial.axis[1]),
+        o.wrench.moment[1].dot(&m.spatial.axis[1]),
         o.torque[1],
         1e-12,
     );
     let _ = r2;
     // Bearing force on the pinion: |F_bn| = F / cos β_b in magnitude
     // (transverse F plus axial F tan β_b).
-    let fb = dot(o.wrench.bearing_force[0], o.wrench.bearing_force[0]).sqrt();
+    let fb = o.wrench.bearing_force[0]
+        .dot(&o.wrench.bearing_force[0])
+        .sqrt();
     assert_rel("|F_bn|", fb, o.force / s.beta_b.cos(), 1e-12);
 }

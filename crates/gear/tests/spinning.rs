@@ -12,8 +12,8 @@
 
 use clonk_gear::canonical::seed001_fourth;
 use clonk_gear::{
-    ContactLaw, ContactMemory, GearMesh, HelixHand, MeshInput, MeshOutput, MeshStiffness,
-    StiffnessVariation,
+    ContactLaw, ContactMemory, GearMesh, HelixHand, IsoMeshOptions, MeshInput, MeshOutput,
+    MeshStiffness, StiffnessVariation,
 };
 use std::f64::consts::TAU;
 
@@ -34,10 +34,12 @@ fn full_turns_and_tooth_pitches_leave_the_mesh_unchanged() {
     };
     let m = GearMesh::from_iso(
         &s,
-        StiffnessVariation::ContactLines,
-        0.21,
-        HelixHand::Right,
-        law,
+        &IsoMeshOptions {
+            variation: StiffnessVariation::ContactLines,
+            roll_phase: 0.21,
+            hand: HelixHand::Right,
+            law,
+        },
     )
     .unwrap();
     let [r1, r2] = m.radius;

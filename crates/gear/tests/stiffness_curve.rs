@@ -1,8 +1,9 @@
 //! References: seed 001 eq. (11)-(12) (k ∝ total contact-line length,
-//! periodic at mesh frequency) and the contact-line closed forms of
-//! `/work/shared/reference/iso6336.md` §2: L̄ = ε_α b / cos β_b,
-//! L_min, L_max in terms of n_r = frac(ε_α), n_a = frac(ε_β), and a
-//! constant L for integer ε_β; mean k = c_γα b (ISO 6336-1). Units: m, N/m.
+//! periodic at mesh frequency) and the geometry of the contact lines in
+//! the plane of action: L̄ = ε_α b / cos β_b, the closed forms of L_min,
+//! L_max in terms of n_r = frac(ε_α), n_a = frac(ε_β) (against the kinks
+//! of the piecewise-linear L(u)), and a constant L for integer ε_β; mean
+//! k = c_γα b (ISO 6336-1:2019 method B). Units: m, N/m.
 
 mod common;
 use clonk_gear::canonical::{iso_tr_6336_30_example_1, seed001_fourth, seed001_second};
@@ -90,7 +91,7 @@ fn mean_is_c_gamma_alpha_times_b() {
 #[test]
 fn constant_for_integer_overlap_ratio() {
     // ε_β = 1 exactly when b = p_x = π m_n / sin β; then L is constant
-    // (iso6336.md §2). Tolerance 1e-12 relative: only rounding remains.
+    // (closed forms of the header). Tolerance 1e-12 relative: only rounding remains.
     for g0 in [seed001_fourth(), seed001_second()] {
         for n in [1.0, 2.0] {
             let g = GearPairGeometry {

@@ -30,8 +30,8 @@ use crate::model::{
 };
 use crate::spec::JointKind as FileJointKind;
 use clonk_gear::{
-    ContactLaw, GearMesh, GearPairElement, GearPairGeometry, GearSide, MeshFriction, MeshOutput,
-    MeshStiffness, StiffnessVariation,
+    ContactLaw, GearMesh, GearPairElement, GearPairGeometry, GearSide, IsoMeshOptions,
+    MeshFriction, MeshOutput, MeshStiffness, StiffnessVariation,
 };
 use clonk_mbd::force::{
     Bushing, ForceElement, FrictionTorque, RoadLoad, RotationalSpringDamper,
@@ -1266,7 +1266,12 @@ fn gear_mesh(g: &GearPair) -> Result<GearMesh, BuildError> {
     } else {
         StiffnessVariation::Mean
     };
-    GearMesh::from_iso(&iso, variation, 0.0, Default::default(), law).map_err(gear)
+    let opts = IsoMeshOptions {
+        variation,
+        law,
+        ..IsoMeshOptions::default()
+    };
+    GearMesh::from_iso(&iso, &opts).map_err(gear)
 }
 
 fn project(val: V3, dir: &Option<V3>) -> f64 {
