@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Times `clonk reduce` of the three tubes of models/ (issue 4's goal: all
-# three under 10 s on this machine), best of N runs per tube, and with
-# --general the sparse path once for the ratio in the same session.
+# Times `clonk reduce` of the three tubes of models/ (the goal: all three
+# under 10 s on the project's 2-core machine), best of N runs per tube, and
+# with --general the sparse path once for the ratio in the same session.
+# Honours CARGO_TARGET_DIR for where the release binary is.
 #
 #   crates/cms/benches/time_three.sh [--runs N] [--general]
 #
@@ -19,7 +20,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 cargo build --release -q -p clonk-cli
-bin=target/release/clonk
+bin="${CARGO_TARGET_DIR:-target}/release/clonk"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 best_of() { # tube, extra args → best "total with I/O" seconds
