@@ -118,8 +118,9 @@ pub struct GearMesh {
     pub stiffness: MeshStiffnessModel,
     /// Contact law.
     pub law: ContactLaw,
-    /// Calibrated Hunt–Crossley factor χ of `law.restitution`.
-    pub chi: f64,
+    /// Calibrated Hunt–Crossley factor χ of `law.restitution`
+    /// ([`hunt_crossley_factor`]).
+    pub hunt_crossley_factor: f64,
     /// Spatial geometry (bearing forces, 3-D wrench).
     pub spatial: SpatialMesh,
 }
@@ -193,7 +194,7 @@ impl GearMesh {
             half_backlash,
             stiffness,
             law,
-            chi,
+            hunt_crossley_factor: chi,
             spatial,
         })
     }
@@ -236,7 +237,7 @@ impl GearMesh {
 
         let law = &self.law;
         let vi = memory.impact_speed.max(law.reference_impact_speed);
-        let g = self.chi / vi;
+        let g = self.hunt_crossley_factor / vi;
         let r = p / law.damping_ramp;
         let (ramp, dramp_dp) = if r >= 1.0 {
             (1.0, 0.0)

@@ -100,7 +100,7 @@ fn continuous_at_the_edges_at_any_closing_speed() {
                 let drive = eval(&m, b + eps, speed, &mem);
                 let coast = eval(&m, -b - eps, -speed, &mem);
                 // Bound: k ε (1 + χ ṗ/v_i) + c_m ṗ S(ε/p_d), S ≤ 3 (ε/p_d)².
-                let bound = K * eps * (1.0 + m.chi * speed / 0.3)
+                let bound = K * eps * (1.0 + m.hunt_crossley_factor * speed / 0.3)
                     + law.mesh_damping * speed * 3.0 * (eps / law.damping_ramp).powi(2);
                 assert!(drive.force > 0.0 && drive.force <= bound * (1.0 + 1e-9));
                 assert!(coast.force < 0.0 && -coast.force <= bound * (1.0 + 1e-9));

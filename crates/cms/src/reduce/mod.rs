@@ -59,7 +59,7 @@ pub struct ReduceOptions {
     /// tensor; ADAMS leaves it out by default).
     pub second_order_invariants: bool,
     /// Augment the interior basis with the residual inertia vectors (see
-    /// [`residual_inertia_vectors`]): the static interior response to the
+    /// `sparse_path::residual_inertia_vectors`): the static interior response to the
     /// inertia loads of the constraint modes, made orthogonal to the kept
     /// fixed-interface modes. With a mode count, they take the place of
     /// the highest fixed-interface modes, so the count is unchanged; a
