@@ -2,7 +2,9 @@
 //! crate's ISO 6336 geometry and mesh (used by the builder and by
 //! `clonk gear`).
 
-use clonk_gear::{ContactLaw, GearMesh, GearPairGeometry, MeshStiffness, StiffnessVariation};
+use clonk_gear::{
+    ContactLaw, GearMesh, GearPairGeometry, IsoMeshOptions, MeshStiffness, StiffnessVariation,
+};
 use clonk_model::model::GearPair;
 
 use super::BuildError;
@@ -69,5 +71,10 @@ pub(crate) fn gear_mesh(g: &GearPair) -> Result<GearMesh, BuildError> {
     } else {
         StiffnessVariation::Mean
     };
-    GearMesh::from_iso(&iso, variation, 0.0, Default::default(), law).map_err(gear)
+    let opts = IsoMeshOptions {
+        variation,
+        law,
+        ..IsoMeshOptions::default()
+    };
+    GearMesh::from_iso(&iso, &opts).map_err(gear)
 }
