@@ -7,7 +7,18 @@ use clonk_gear::{
 };
 use clonk_model::model::GearPair;
 
-use super::BuildError;
+use std::sync::Arc;
+
+use clonk_gear::GearPairElement;
+use clonk_mbd::force::ForceElement;
+use clonk_mbd::marker::MarkerId;
+use clonk_model::model::Model;
+
+use clonk_model::spec::JointKind as FileJointKind;
+
+use super::assembly::Assembly;
+use super::forces::Shared;
+use super::{frame_z, mbd, unsupported, v3, BuildError, GearHandle};
 
 /// The ISO 6336 geometry of a gear pair given by tooth data. Validation
 /// (`clonk check`) already requires teeth, normal module, pressure angle
@@ -77,4 +88,71 @@ pub(crate) fn gear_mesh(g: &GearPair) -> Result<GearMesh, BuildError> {
         ..IsoMeshOptions::default()
     };
     GearMesh::from_iso(&iso, &opts).map_err(gear)
+}
+
+/// Adds every gear pair as a [`GearPairElement`] on four markers (each
+/// gear and its bearing's other part, at the bearing joint of the gear);
+/// returns the handles and the two bearing joints of each pair.
+pub(super) fn add_gear_pairs(
+    cx: &mut Assembly<'_>,
+) -> Result<(Vec<GearHandle>, Vec<[usize; 2]>), BuildError> {
+    let model = cx.model;
+    let mut gears: Vec<GearHandle> = Vec::new();
+    let mut gear_bearings: Vec<[usize; 2]> = Vec::new();
+    for g in &model.gear_pairs {
+        let item = format!("gear pair `{}`", g.name);
+        let (pinion, wheel) = match (g.pinion, g.wheel) {
+            (Some(p), Some(w)) => (p, w),
+            _ => {
+                return Err(unsupported(
+                    item,
+                    "a gear pair in a model needs `pinion` and `wheel`",
+                ))
+            }
+        };
+        let mut mk = [MarkerId(0); 4];
+        let mut bearings = [0usize; 2];
+        for (k, part) in [pinion, wheel].into_iter().enumerate() {
+            let ji = bearing_joint(model, part).ok_or_else(|| {
+                unsupported(
+                    item.clone(),
+                    format!(
+                        "part `{}` has no revolute or cylindrical joint (its bearing)",
+                        model.parts[part].name
+                    ),
+                )
+            })?;
+            bearings[k] = ji;
+            let j = &model.joints[ji];
+            let f = frame_z(v3(j.axis.unwrap_or([0.0, 0.0, 1.0])), None);
+            let other = if j.i.part == part { j.j.part } else { j.i.part };
+            let at = v3(j.at);
+            mk[2 * k] = cx.marker_at(&item, other, at, f)?;
+            mk[2 * k + 1] = cx.marker_at(&item, part, at, f)?;
+        }
+        let mesh = gear_mesh(g)?;
+        let el = Arc::new(GearPairElement::new(
+            &g.name, mk[0], mk[1], mk[2], mk[3], mesh,
+        ));
+        let shared: Arc<dyn ForceElement> = el.clone();
+        mbd(&item, cx.sys.add_force(Box::new(Shared(shared))))?;
+        gears.push(GearHandle {
+            name: g.name.clone(),
+            element: el,
+            parts: [pinion, wheel],
+        });
+        gear_bearings.push(bearings);
+    }
+    Ok((gears, gear_bearings))
+}
+
+/// The first revolute (else cylindrical) joint holding `part`.
+pub(super) fn bearing_joint(model: &Model, part: usize) -> Option<usize> {
+    let on = |k: FileJointKind| {
+        model
+            .joints
+            .iter()
+            .position(|j| j.kind == k && (j.i.part == part || j.j.part == part))
+    };
+    on(FileJointKind::Revolute).or_else(|| on(FileJointKind::Cylindrical))
 }
