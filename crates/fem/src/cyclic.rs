@@ -38,7 +38,7 @@ use faer::{Mat, MatRef, Side};
 use rayon::prelude::*;
 
 use crate::classify::{Cylinder, Frame};
-use crate::eigen::SplitMix;
+use crate::rng::SplitMix;
 use crate::eigen::{self, csc_matvec_into, EigenError, EigenOptions, EigenStats, Modes, Want};
 use crate::shell::{dot, sub};
 use crate::Dof;

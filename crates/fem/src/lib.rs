@@ -21,6 +21,8 @@ pub mod error;
 pub mod shell;
 pub mod static_solve;
 
+mod rng;
+
 pub use assembly::{Assembly, Directors, ShellModel};
 pub use constraints::{Constraints, Dof, Reduction};
 pub use error::FemError;
