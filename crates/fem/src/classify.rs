@@ -38,6 +38,38 @@ pub struct Cylinder {
     pub axis: [f64; 3],
 }
 
+impl Cylinder {
+    /// Fit a cylinder axis to the nodes: the centroid and the direction of
+    /// largest spread (the tube axis of a tube longer than its diameter).
+    /// Returns `None` for fewer than three nodes.
+    pub fn fit(nodes: &[[f64; 3]]) -> Option<Cylinder> {
+        if nodes.len() < 3 {
+            return None;
+        }
+        let n = nodes.len() as f64;
+        let mut c = [0.0; 3];
+        for p in nodes {
+            for (ci, pi) in c.iter_mut().zip(p) {
+                *ci += pi / n;
+            }
+        }
+        let cov = faer::Mat::<f64>::from_fn(3, 3, |i, j| {
+            nodes
+                .iter()
+                .map(|p| (p[i] - c[i]) * (p[j] - c[j]))
+                .sum::<f64>()
+                / n
+        });
+        let eig = cov.self_adjoint_eigen(faer::Side::Lower).ok()?;
+        // Eigenvalues ascending: the last vector is the largest spread.
+        let v = eig.U().col(2);
+        Some(Cylinder {
+            origin: c,
+            axis: [v[0], v[1], v[2]],
+        })
+    }
+}
+
 /// What a mode is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ModeKind {

@@ -267,7 +267,7 @@ impl Cyclic {
             }
         }
         let points: Vec<[f64; 3]> = node_list.iter().map(|&n| nodes[n]).collect();
-        let axis = crate::modal::principal_axis(&points).ok_or(NotCyclic::NoAxis)?;
+        let axis = Cylinder::fit(&points).ok_or(NotCyclic::NoAxis)?;
         let Frame { o, a, e1, e2 } = Frame::new(&axis).map_err(|_| NotCyclic::NoAxis)?;
         // Cylindrical coordinates (z, r, θ).
         let mut cyl: Vec<(f64, f64, f64, usize)> = Vec::with_capacity(points.len());

@@ -169,34 +169,10 @@ pub struct ModalResult {
     pub harmonic: Option<Vec<usize>>,
 }
 
-/// Fit a cylinder axis to the nodes: the centroid and the direction of
-/// largest spread (the tube axis of a tube longer than its diameter).
-/// Returns `None` for fewer than three nodes.
+/// Fit a cylinder axis to the nodes: [`Cylinder::fit`] (kept here for the
+/// callers that found it with the modal pipeline).
 pub fn principal_axis(nodes: &[[f64; 3]]) -> Option<Cylinder> {
-    if nodes.len() < 3 {
-        return None;
-    }
-    let n = nodes.len() as f64;
-    let mut c = [0.0; 3];
-    for p in nodes {
-        for i in 0..3 {
-            c[i] += p[i] / n;
-        }
-    }
-    let cov = Mat::<f64>::from_fn(3, 3, |i, j| {
-        nodes
-            .iter()
-            .map(|p| (p[i] - c[i]) * (p[j] - c[j]))
-            .sum::<f64>()
-            / n
-    });
-    let eig = cov.self_adjoint_eigen(faer::Side::Lower).ok()?;
-    // Eigenvalues ascending: the last vector is the largest spread.
-    let v = eig.U().col(2);
-    Some(Cylinder {
-        origin: c,
-        axis: [v[0], v[1], v[2]],
-    })
+    Cylinder::fit(nodes)
 }
 
 /// Modal analysis of a tied mesh: assemble, apply RBE2 ties and the clamps
