@@ -111,145 +111,11 @@ pub struct Reduction {
 impl Reduction {
     /// Builds T for nodes at `nodes` (coordinates, m).
     pub fn new(nodes: &[[f64; 3]], c: &Constraints) -> Result<Self, FemError> {
-        let nn = nodes.len();
-        let check = |n: usize| {
-            if n >= nn {
-                Err(FemError::Constraint {
-                    node: n,
-                    reason: format!("node index is outside the mesh ({nn} nodes)"),
-                })
-            } else {
-                Ok(())
-            }
-        };
-        for &n in c.fixed.keys() {
-            check(n)?;
-        }
-        // master of each slave node
-        let mut master_of = vec![usize::MAX; nn];
-        for tie in &c.ties {
-            check(tie.master)?;
-            for &s in &tie.slaves {
-                check(s)?;
-                if s == tie.master {
-                    return Err(FemError::Constraint {
-                        node: s,
-                        reason: format!("RBE2 {}: the master is its own slave", tie.id),
-                    });
-                }
-                if master_of[s] != usize::MAX {
-                    return Err(FemError::Constraint {
-                        node: s,
-                        reason: format!("RBE2 {}: node is already a slave of another tie", tie.id),
-                    });
-                }
-                if c.fixed_mask(s) != 0 {
-                    return Err(FemError::Constraint {
-                        node: s,
-                        reason: format!(
-                            "RBE2 {}: a slave node cannot also be fixed (fix its master)",
-                            tie.id
-                        ),
-                    });
-                }
-                master_of[s] = tie.master;
-            }
-        }
-        for tie in &c.ties {
-            if master_of[tie.master] != usize::MAX {
-                return Err(FemError::Constraint {
-                    node: tie.master,
-                    reason: format!(
-                        "RBE2 {}: the master is a slave of another tie (chained ties)",
-                        tie.id
-                    ),
-                });
-            }
-        }
-        let nfull = 6 * nn;
-        let mut full_to_reduced = vec![usize::MAX; nfull];
-        let mut dofs = Vec::new();
-        for n in 0..nn {
-            if master_of[n] != usize::MAX {
-                continue;
-            }
-            let mask = c.fixed_mask(n);
-            for comp in 0..6u8 {
-                if mask & (1 << comp) == 0 {
-                    full_to_reduced[6 * n + comp as usize] = dofs.len();
-                    dofs.push(Dof {
-                        node: n,
-                        component: comp,
-                    });
-                }
-            }
-        }
-        let mut row_ptr = Vec::with_capacity(nfull + 1);
-        row_ptr.push(0);
-        let mut row_col = Vec::new();
-        let mut row_val = Vec::new();
-        for n in 0..nn {
-            let m = master_of[n];
-            for comp in 0..6 {
-                if m == usize::MAX {
-                    let r = full_to_reduced[6 * n + comp];
-                    if r != usize::MAX {
-                        row_col.push(r);
-                        row_val.push(1.0);
-                    }
-                } else {
-                    let d = [
-                        nodes[n][0] - nodes[m][0],
-                        nodes[n][1] - nodes[m][1],
-                        nodes[n][2] - nodes[m][2],
-                    ];
-                    // (component of master, coefficient)
-                    let terms: [(usize, f64); 3] = match comp {
-                        0 => [(0, 1.0), (4, d[2]), (5, -d[1])],
-                        1 => [(1, 1.0), (5, d[0]), (3, -d[2])],
-                        2 => [(2, 1.0), (3, d[1]), (4, -d[0])],
-                        c => [(c, 1.0), (0, 0.0), (0, 0.0)],
-                    };
-                    let mut entries: Vec<(usize, f64)> = terms
-                        .iter()
-                        .filter(|(_, v)| *v != 0.0)
-                        .filter_map(|&(mc, v)| {
-                            let r = full_to_reduced[6 * m + mc];
-                            (r != usize::MAX).then_some((r, v))
-                        })
-                        .collect();
-                    entries.sort_by_key(|e| e.0);
-                    for (r, v) in entries {
-                        row_col.push(r);
-                        row_val.push(v);
-                    }
-                }
-                row_ptr.push(row_col.len());
-            }
-        }
-        let nred = dofs.len();
-        // Transpose to CSC.
-        let mut count = vec![0usize; nred + 1];
-        for &c in &row_col {
-            count[c + 1] += 1;
-        }
-        for q in 0..nred {
-            count[q + 1] += count[q];
-        }
-        let col_ptr = count.clone();
-        let mut next = count;
-        let mut t_row = vec![0usize; row_col.len()];
-        let mut t_val = vec![0.0; row_col.len()];
-        for i in 0..nfull {
-            for p in row_ptr[i]..row_ptr[i + 1] {
-                let q = row_col[p];
-                t_row[next[q]] = i;
-                t_val[next[q]] = row_val[p];
-                next[q] += 1;
-            }
-        }
-        let symbolic = SymbolicSparseColMat::new_checked(nfull, nred, col_ptr, None, t_row);
-        let t = SparseColMat::new(symbolic, t_val);
+        let master_of = master_of(nodes.len(), c)?;
+        let nfull = 6 * nodes.len();
+        let (full_to_reduced, dofs) = retained_dofs(&master_of, c);
+        let (row_ptr, row_col, row_val) = rows_of_t(nodes, &master_of, &full_to_reduced);
+        let t = csc_of_rows(nfull, dofs.len(), &row_ptr, &row_col, &row_val);
         Ok(Self {
             nfull,
             dofs,
@@ -494,6 +360,180 @@ impl Reduction {
         }
         Ok(u)
     }
+}
+
+/// The master of each node that is an RBE2 slave (`usize::MAX` for the
+/// others), after checking the ties and fixed nodes against each other.
+fn master_of(nn: usize, c: &Constraints) -> Result<Vec<usize>, FemError> {
+    let check = |n: usize| {
+        if n >= nn {
+            Err(FemError::Constraint {
+                node: n,
+                reason: format!("node index is outside the mesh ({nn} nodes)"),
+            })
+        } else {
+            Ok(())
+        }
+    };
+    for &n in c.fixed.keys() {
+        check(n)?;
+    }
+    // master of each slave node
+    let mut master_of = vec![usize::MAX; nn];
+    for tie in &c.ties {
+        check(tie.master)?;
+        for &s in &tie.slaves {
+            check(s)?;
+            if s == tie.master {
+                return Err(FemError::Constraint {
+                    node: s,
+                    reason: format!("RBE2 {}: the master is its own slave", tie.id),
+                });
+            }
+            if master_of[s] != usize::MAX {
+                return Err(FemError::Constraint {
+                    node: s,
+                    reason: format!("RBE2 {}: node is already a slave of another tie", tie.id),
+                });
+            }
+            if c.fixed_mask(s) != 0 {
+                return Err(FemError::Constraint {
+                    node: s,
+                    reason: format!(
+                        "RBE2 {}: a slave node cannot also be fixed (fix its master)",
+                        tie.id
+                    ),
+                });
+            }
+            master_of[s] = tie.master;
+        }
+    }
+    for tie in &c.ties {
+        if master_of[tie.master] != usize::MAX {
+            return Err(FemError::Constraint {
+                node: tie.master,
+                reason: format!(
+                    "RBE2 {}: the master is a slave of another tie (chained ties)",
+                    tie.id
+                ),
+            });
+        }
+    }
+    Ok(master_of)
+}
+
+/// The retained DOFs (free components of the nodes that are no slaves)
+/// and the reduced index of each full DOF (`usize::MAX` if not retained).
+fn retained_dofs(master_of: &[usize], c: &Constraints) -> (Vec<usize>, Vec<Dof>) {
+    let nn = master_of.len();
+    let nfull = 6 * nn;
+    let mut full_to_reduced = vec![usize::MAX; nfull];
+    let mut dofs = Vec::new();
+    for n in 0..nn {
+        if master_of[n] != usize::MAX {
+            continue;
+        }
+        let mask = c.fixed_mask(n);
+        for comp in 0..6u8 {
+            if mask & (1 << comp) == 0 {
+                full_to_reduced[6 * n + comp as usize] = dofs.len();
+                dofs.push(Dof {
+                    node: n,
+                    component: comp,
+                });
+            }
+        }
+    }
+    (full_to_reduced, dofs)
+}
+
+/// The rows of T (CSR): a unit entry for a retained DOF, the rigid-body
+/// coefficients `u_s = u_m + θ_m × (x_s − x_m)`, `θ_s = θ_m` onto the
+/// master's retained DOFs for a slave, none for a fixed DOF.
+#[allow(clippy::type_complexity)] // (row_ptr, row_col, row_val): the three CSR arrays
+fn rows_of_t(
+    nodes: &[[f64; 3]],
+    master_of: &[usize],
+    full_to_reduced: &[usize],
+) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
+    let nn = nodes.len();
+    let nfull = 6 * nn;
+    let mut row_ptr = Vec::with_capacity(nfull + 1);
+    row_ptr.push(0);
+    let mut row_col = Vec::new();
+    let mut row_val = Vec::new();
+    for n in 0..nn {
+        let m = master_of[n];
+        for comp in 0..6 {
+            if m == usize::MAX {
+                let r = full_to_reduced[6 * n + comp];
+                if r != usize::MAX {
+                    row_col.push(r);
+                    row_val.push(1.0);
+                }
+            } else {
+                let d = [
+                    nodes[n][0] - nodes[m][0],
+                    nodes[n][1] - nodes[m][1],
+                    nodes[n][2] - nodes[m][2],
+                ];
+                // (component of master, coefficient)
+                let terms: [(usize, f64); 3] = match comp {
+                    0 => [(0, 1.0), (4, d[2]), (5, -d[1])],
+                    1 => [(1, 1.0), (5, d[0]), (3, -d[2])],
+                    2 => [(2, 1.0), (3, d[1]), (4, -d[0])],
+                    c => [(c, 1.0), (0, 0.0), (0, 0.0)],
+                };
+                let mut entries: Vec<(usize, f64)> = terms
+                    .iter()
+                    .filter(|(_, v)| *v != 0.0)
+                    .filter_map(|&(mc, v)| {
+                        let r = full_to_reduced[6 * m + mc];
+                        (r != usize::MAX).then_some((r, v))
+                    })
+                    .collect();
+                entries.sort_by_key(|e| e.0);
+                for (r, v) in entries {
+                    row_col.push(r);
+                    row_val.push(v);
+                }
+            }
+            row_ptr.push(row_col.len());
+        }
+    }
+    (row_ptr, row_col, row_val)
+}
+
+/// T by columns from its rows.
+fn csc_of_rows(
+    nfull: usize,
+    nred: usize,
+    row_ptr: &[usize],
+    row_col: &[usize],
+    row_val: &[f64],
+) -> SparseColMat<usize, f64> {
+    // Transpose to CSC.
+    let mut count = vec![0usize; nred + 1];
+    for &c in row_col {
+        count[c + 1] += 1;
+    }
+    for q in 0..nred {
+        count[q + 1] += count[q];
+    }
+    let col_ptr = count.clone();
+    let mut next = count;
+    let mut t_row = vec![0usize; row_col.len()];
+    let mut t_val = vec![0.0; row_col.len()];
+    for i in 0..nfull {
+        for p in row_ptr[i]..row_ptr[i + 1] {
+            let q = row_col[p];
+            t_row[next[q]] = i;
+            t_val[next[q]] = row_val[p];
+            next[q] += 1;
+        }
+    }
+    let symbolic = SymbolicSparseColMat::new_checked(nfull, nred, col_ptr, None, t_row);
+    SparseColMat::new(symbolic, t_val)
 }
 
 /// Two reduced matrices (stiffness, mass) of one pattern.

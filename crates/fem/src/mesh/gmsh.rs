@@ -147,6 +147,18 @@ fn nodes_of_type(etype: u32) -> Option<(usize, u32)> {
     }
 }
 
+/// What the sections of a file have given so far.
+#[derive(Default)]
+struct Sections {
+    version: Option<f64>,
+    names: HashMap<(u32, u32), String>,
+    entities: HashMap<(u32, u32), Vec<u32>>,
+    node_ids: Vec<u64>,
+    coords: Vec<[f64; 3]>,
+    node_line: HashMap<u64, usize>,
+    raw: Vec<RawElement>,
+}
+
 /// Parse Gmsh ASCII text; `file` is used in messages only.
 pub fn parse(text: &str, file: &Path) -> Result<Mesh, MeshError> {
     let mut c = Cursor {
@@ -154,14 +166,7 @@ pub fn parse(text: &str, file: &Path) -> Result<Mesh, MeshError> {
         lines: text.lines().collect(),
         pos: 0,
     };
-    let mut version: Option<f64> = None;
-    let mut names: HashMap<(u32, u32), String> = HashMap::new();
-    let mut entities: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
-    let mut node_ids: Vec<u64> = Vec::new();
-    let mut coords: Vec<[f64; 3]> = Vec::new();
-    let mut node_line: HashMap<u64, usize> = HashMap::new();
-    let mut raw: Vec<RawElement> = Vec::new();
-
+    let mut s = Sections::default();
     while let Some((n, l)) = c.next() {
         let Some(section) = l.strip_prefix('$') else {
             return Err(MeshError::Syntax {
@@ -173,242 +178,25 @@ pub fn parse(text: &str, file: &Path) -> Result<Mesh, MeshError> {
         };
         let section = section.to_string();
         match section.as_str() {
-            "MeshFormat" => {
-                let (ln, t) = c.line(&section)?;
-                let f: Vec<&str> = t.split_whitespace().collect();
-                let v: f64 = f
-                    .first()
-                    .and_then(|v| v.parse().ok())
-                    .ok_or_else(|| c.err(ln, &section, format!("'{t}' has no version number")))?;
-                if v != 4.1 && v != 2.2 {
-                    return Err(c.err(
-                        ln,
-                        &section,
-                        format!("version {v} is not supported (4.1 and 2.2 ASCII are)"),
-                    ));
-                }
-                if f.get(1).copied() != Some("0") {
-                    return Err(c.err(ln, &section, "binary files are not supported".into()));
-                }
-                version = Some(v);
-                c.end(&section)?;
-            }
-            "PhysicalNames" => {
-                let (ln, t) = c.line(&section)?;
-                let count: Vec<usize> = c.fields(ln, t, &section, "count line", 1)?;
-                for _ in 0..count[0] {
-                    let (ln, t) = c.line(&section)?;
-                    let mut it = t.splitn(3, char::is_whitespace);
-                    let dim = it.next().and_then(|s| s.parse::<u32>().ok());
-                    let tag = it.next().and_then(|s| s.trim().parse::<u32>().ok());
-                    let name = it.next().map(|s| s.trim().trim_matches('"').to_string());
-                    match (dim, tag, name) {
-                        (Some(d), Some(g), Some(nm)) if !nm.is_empty() => {
-                            names.insert((d, g), nm);
-                        }
-                        _ => {
-                            return Err(c.err(
-                                ln,
-                                &section,
-                                format!("expected 'dim tag \"name\"', found '{t}'"),
-                            ))
-                        }
-                    }
+            "MeshFormat" => s.version = Some(mesh_format(&mut c, &section)?),
+            "PhysicalNames" => s.physical_names(&mut c, &section)?,
+            "Entities" => s.entities(&mut c, &section)?,
+            "Nodes" | "Elements" => {
+                let v = s.version.ok_or_else(|| {
+                    c.err(n, &section, format!("${section} before $MeshFormat"))
+                })?;
+                match (section.as_str(), v == 4.1) {
+                    ("Nodes", true) => s.nodes_41(&mut c, &section)?,
+                    ("Nodes", false) => s.nodes_22(&mut c, &section)?,
+                    (_, true) => s.elements_41(&mut c, &section)?,
+                    (_, false) => s.elements_22(&mut c, &section)?,
                 }
                 c.end(&section)?;
             }
-            "Entities" => {
-                let (ln, t) = c.line(&section)?;
-                let counts: Vec<usize> = c.fields(ln, t, &section, "count line", 4)?;
-                for (dim, &count) in counts.iter().take(4).enumerate() {
-                    for _ in 0..count {
-                        let (ln, t) = c.line(&section)?;
-                        let f: Vec<f64> = c.fields(ln, t, &section, "entity", 1)?;
-                        // point: tag x y z nphys …; others: tag 6 box values nphys …
-                        let at = if dim == 0 { 4 } else { 7 };
-                        let np = *f
-                            .get(at)
-                            .ok_or_else(|| c.err(ln, &section, "entity line too short".into()))?
-                            as usize;
-                        if f.len() < at + 1 + np {
-                            return Err(c.err(
-                                ln,
-                                &section,
-                                format!("entity announces {np} physical tags but lists fewer"),
-                            ));
-                        }
-                        let phys = f[at + 1..at + 1 + np]
-                            .iter()
-                            .map(|&p| p.abs() as u32)
-                            .collect();
-                        entities.insert((dim as u32, f[0] as u32), phys);
-                    }
-                }
-                c.end(&section)?;
-            }
-            "Nodes" => {
-                let v = version
-                    .ok_or_else(|| c.err(n, &section, "$Nodes before $MeshFormat".into()))?;
-                if v == 4.1 {
-                    let (ln, t) = c.line(&section)?;
-                    let h: Vec<usize> = c.fields(ln, t, &section, "header", 4)?;
-                    for _ in 0..h[0] {
-                        let (ln, t) = c.line(&section)?;
-                        let b: Vec<usize> = c.fields(ln, t, &section, "entity block header", 4)?;
-                        let parametric = b[2] != 0;
-                        let count = b[3];
-                        let start = node_ids.len();
-                        for _ in 0..count {
-                            let (ln, t) = c.line(&section)?;
-                            let id: Vec<u64> = c.fields(ln, t, &section, "node tag", 1)?;
-                            if let Some(first) = node_line.insert(id[0], ln) {
-                                return Err(MeshError::Duplicate {
-                                    file: c.file.clone(),
-                                    line: ln,
-                                    card: "$Nodes node".into(),
-                                    id: id[0],
-                                    first_line: first,
-                                });
-                            }
-                            node_ids.push(id[0]);
-                        }
-                        for _ in 0..count {
-                            let (ln, t) = c.line(&section)?;
-                            let x: Vec<f64> = c.fields(ln, t, &section, "node coordinates", 3)?;
-                            if x.len() > 3 && !parametric {
-                                return Err(c.err(
-                                    ln,
-                                    &section,
-                                    format!("node coordinates have {} fields, expected 3", x.len()),
-                                ));
-                            }
-                            coords.push([x[0], x[1], x[2]]);
-                        }
-                        debug_assert_eq!(coords.len(), start + count);
-                    }
-                } else {
-                    let (ln, t) = c.line(&section)?;
-                    let h: Vec<usize> = c.fields(ln, t, &section, "node count", 1)?;
-                    for _ in 0..h[0] {
-                        let (ln, t) = c.line(&section)?;
-                        let f: Vec<f64> = c.fields(ln, t, &section, "node line", 4)?;
-                        let id = f[0] as u64;
-                        if f[0] < 0.0 || f[0].fract() != 0.0 {
-                            return Err(c.err(
-                                ln,
-                                &section,
-                                format!("node tag '{}' is not a positive integer", f[0]),
-                            ));
-                        }
-                        if let Some(first) = node_line.insert(id, ln) {
-                            return Err(MeshError::Duplicate {
-                                file: c.file.clone(),
-                                line: ln,
-                                card: "$Nodes node".into(),
-                                id,
-                                first_line: first,
-                            });
-                        }
-                        node_ids.push(id);
-                        coords.push([f[1], f[2], f[3]]);
-                    }
-                }
-                c.end(&section)?;
-            }
-            "Elements" => {
-                let v = version
-                    .ok_or_else(|| c.err(n, &section, "$Elements before $MeshFormat".into()))?;
-                if v == 4.1 {
-                    let (ln, t) = c.line(&section)?;
-                    let h: Vec<usize> = c.fields(ln, t, &section, "header", 4)?;
-                    for _ in 0..h[0] {
-                        let (ln, t) = c.line(&section)?;
-                        let b: Vec<u32> = c.fields(ln, t, &section, "entity block header", 4)?;
-                        let (dim, etag, etype, count) = (b[0], b[1], b[2], b[3]);
-                        let Some((nn, _)) = nodes_of_type(etype) else {
-                            return Err(MeshError::UnsupportedElement {
-                                file: c.file.clone(),
-                                line: ln,
-                                card: "$Elements block".into(),
-                                element_type: etype.to_string(),
-                            });
-                        };
-                        let physical: Vec<(u32, u32)> = entities
-                            .get(&(dim, etag))
-                            .map(|p| p.iter().map(|&p| (dim, p)).collect())
-                            .unwrap_or_default();
-                        for _ in 0..count {
-                            let (ln, t) = c.line(&section)?;
-                            let f: Vec<u64> = c.fields(ln, t, &section, "element line", 1)?;
-                            if f.len() != nn + 1 {
-                                return Err(c.err(
-                                    ln,
-                                    &section,
-                                    format!(
-                                        "element {} of type {etype} needs {nn} nodes, found {}",
-                                        f[0],
-                                        f.len() - 1
-                                    ),
-                                ));
-                            }
-                            raw.push(RawElement {
-                                line: ln,
-                                tag: f[0],
-                                etype,
-                                nodes: f[1..].to_vec(),
-                                physical: physical.clone(),
-                            });
-                        }
-                    }
-                } else {
-                    let (ln, t) = c.line(&section)?;
-                    let h: Vec<usize> = c.fields(ln, t, &section, "element count", 1)?;
-                    for _ in 0..h[0] {
-                        let (ln, t) = c.line(&section)?;
-                        let f: Vec<u64> = c.fields(ln, t, &section, "element line", 3)?;
-                        let etype = f[1] as u32;
-                        let Some((nn, dim)) = nodes_of_type(etype) else {
-                            return Err(MeshError::UnsupportedElement {
-                                file: c.file.clone(),
-                                line: ln,
-                                card: format!("$Elements element {}", f[0]),
-                                element_type: etype.to_string(),
-                            });
-                        };
-                        let ntags = f[2] as usize;
-                        if f.len() != 3 + ntags + nn {
-                            return Err(c.err(ln, &section, format!("element {} of type {etype} with {ntags} tags needs {} fields, found {}", f[0], 3 + ntags + nn, f.len())));
-                        }
-                        let physical = if ntags >= 1 && f[3] != 0 {
-                            vec![(dim, f[3] as u32)]
-                        } else {
-                            Vec::new()
-                        };
-                        raw.push(RawElement {
-                            line: ln,
-                            tag: f[0],
-                            etype,
-                            nodes: f[3 + ntags..].to_vec(),
-                            physical,
-                        });
-                    }
-                }
-                c.end(&section)?;
-            }
-            _ => {
-                // Unknown section ($Comments, $Periodic, …): skip to its end.
-                let want = format!("$End{section}");
-                loop {
-                    match c.next() {
-                        Some((_, l)) if l == want => break,
-                        Some(_) => {}
-                        None => return Err(c.truncated(&section)),
-                    }
-                }
-            }
+            _ => skip_section(&mut c, &section)?,
         }
     }
-    if version.is_none() {
+    if s.version.is_none() {
         return Err(MeshError::Syntax {
             file: c.file.clone(),
             line: 1,
@@ -416,72 +204,324 @@ pub fn parse(text: &str, file: &Path) -> Result<Mesh, MeshError> {
             message: "no $MeshFormat section: not a Gmsh file".into(),
         });
     }
+    s.into_mesh(&c.file)
+}
 
-    let index: HashMap<u64, usize> = node_ids
-        .iter()
-        .enumerate()
-        .map(|(i, &id)| (id, i))
-        .collect();
-    let mut mesh = Mesh {
-        nodes: coords,
-        node_ids,
-        ..Mesh::default()
-    };
-    let mut groups: BTreeMap<String, (BTreeSet<usize>, Vec<usize>)> = BTreeMap::new();
-    for e in &raw {
-        let mut idx = [0usize; crate::shell::MAX_NODES];
-        for (k, id) in e.nodes.iter().enumerate() {
-            idx[k] = *index.get(id).ok_or_else(|| MeshError::Undefined {
-                file: c.file.clone(),
-                line: e.line,
-                card: "$Elements element".into(),
-                id: e.tag,
-                target_card: "node".into(),
-                target: *id,
-            })?;
-        }
-        let shell = match e.etype {
-            3 => Some(ElementKind::Quad4),
-            10 => Some(ElementKind::Quad9),
-            2 => Some(ElementKind::Tri3),
-            _ => None,
-        };
-        if let Some(kind) = shell {
-            mesh.elements.push(Element {
-                kind,
-                nodes: idx,
-                property: e.physical.first().map(|p| p.1).unwrap_or(0),
-                id: e.tag,
-            });
-        } else if e.etype == 1 || e.etype == 8 {
-            mesh.lines.push(LineElement {
-                nodes: [idx[0], idx[1]],
-                mid: (e.etype == 8).then_some(idx[2]),
-                id: e.tag,
-            });
-        }
-        for p in &e.physical {
-            let name = names.get(p).cloned().unwrap_or_else(|| p.1.to_string());
-            let g = groups.entry(name).or_default();
-            g.0.extend(idx.iter().take(e.nodes.len()).copied());
-            if shell.is_some() {
-                g.1.push(mesh.elements.len() - 1);
-            }
+/// `$MeshFormat`: the version (4.1 or 2.2, ASCII only).
+fn mesh_format(c: &mut Cursor<'_>, section: &str) -> Result<f64, MeshError> {
+    let (ln, t) = c.line(section)?;
+    let f: Vec<&str> = t.split_whitespace().collect();
+    let v: f64 = f
+        .first()
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| c.err(ln, section, format!("'{t}' has no version number")))?;
+    if v != 4.1 && v != 2.2 {
+        return Err(c.err(
+            ln,
+            section,
+            format!("version {v} is not supported (4.1 and 2.2 ASCII are)"),
+        ));
+    }
+    if f.get(1).copied() != Some("0") {
+        return Err(c.err(ln, section, "binary files are not supported".into()));
+    }
+    c.end(section)?;
+    Ok(v)
+}
+
+/// An unknown section ($Comments, $Periodic, …): skipped to its end.
+fn skip_section(c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+    let want = format!("$End{section}");
+    loop {
+        match c.next() {
+            Some((_, l)) if l == want => break,
+            Some(_) => {}
+            None => return Err(c.truncated(section)),
         }
     }
-    mesh.groups = groups
-        .into_iter()
-        .map(|(name, (nodes, elements))| {
-            (
-                name,
-                Group {
-                    nodes: nodes.into_iter().collect(),
-                    elements,
-                },
-            )
-        })
-        .collect();
-    Ok(mesh)
+    Ok(())
+}
+
+impl Sections {
+    /// `$PhysicalNames`: group names by (dimension, tag).
+    fn physical_names(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let (ln, t) = c.line(section)?;
+        let count: Vec<usize> = c.fields(ln, t, section, "count line", 1)?;
+        for _ in 0..count[0] {
+            let (ln, t) = c.line(section)?;
+            let mut it = t.splitn(3, char::is_whitespace);
+            let dim = it.next().and_then(|s| s.parse::<u32>().ok());
+            let tag = it.next().and_then(|s| s.trim().parse::<u32>().ok());
+            let name = it.next().map(|s| s.trim().trim_matches('"').to_string());
+            match (dim, tag, name) {
+                (Some(d), Some(g), Some(nm)) if !nm.is_empty() => {
+                    self.names.insert((d, g), nm);
+                }
+                _ => {
+                    return Err(c.err(
+                        ln,
+                        section,
+                        format!("expected 'dim tag \"name\"', found '{t}'"),
+                    ))
+                }
+            }
+        }
+        c.end(section)
+    }
+
+    /// `$Entities` (4.1): the physical tags of each entity.
+    fn entities(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let (ln, t) = c.line(section)?;
+        let counts: Vec<usize> = c.fields(ln, t, section, "count line", 4)?;
+        for (dim, &count) in counts.iter().take(4).enumerate() {
+            for _ in 0..count {
+                let (ln, t) = c.line(section)?;
+                let f: Vec<f64> = c.fields(ln, t, section, "entity", 1)?;
+                // point: tag x y z nphys …; others: tag 6 box values nphys …
+                let at = if dim == 0 { 4 } else { 7 };
+                let np = *f
+                    .get(at)
+                    .ok_or_else(|| c.err(ln, section, "entity line too short".into()))?
+                    as usize;
+                if f.len() < at + 1 + np {
+                    return Err(c.err(
+                        ln,
+                        section,
+                        format!("entity announces {np} physical tags but lists fewer"),
+                    ));
+                }
+                let phys = f[at + 1..at + 1 + np]
+                    .iter()
+                    .map(|&p| p.abs() as u32)
+                    .collect();
+                self.entities.insert((dim as u32, f[0] as u32), phys);
+            }
+        }
+        c.end(section)
+    }
+
+    /// `$Nodes` of a 4.1 file: entity blocks of tags, then coordinates.
+    fn nodes_41(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let (ln, t) = c.line(section)?;
+        let h: Vec<usize> = c.fields(ln, t, section, "header", 4)?;
+        for _ in 0..h[0] {
+            let (ln, t) = c.line(section)?;
+            let b: Vec<usize> = c.fields(ln, t, section, "entity block header", 4)?;
+            let parametric = b[2] != 0;
+            let count = b[3];
+            let start = self.node_ids.len();
+            for _ in 0..count {
+                let (ln, t) = c.line(section)?;
+                let id: Vec<u64> = c.fields(ln, t, section, "node tag", 1)?;
+                if let Some(first) = self.node_line.insert(id[0], ln) {
+                    return Err(MeshError::Duplicate {
+                        file: c.file.clone(),
+                        line: ln,
+                        card: "$Nodes node".into(),
+                        id: id[0],
+                        first_line: first,
+                    });
+                }
+                self.node_ids.push(id[0]);
+            }
+            for _ in 0..count {
+                let (ln, t) = c.line(section)?;
+                let x: Vec<f64> = c.fields(ln, t, section, "node coordinates", 3)?;
+                if x.len() > 3 && !parametric {
+                    return Err(c.err(
+                        ln,
+                        section,
+                        format!("node coordinates have {} fields, expected 3", x.len()),
+                    ));
+                }
+                self.coords.push([x[0], x[1], x[2]]);
+            }
+            debug_assert_eq!(self.coords.len(), start + count);
+        }
+        Ok(())
+    }
+
+    /// `$Nodes` of a 2.2 file: one `tag x y z` line per node.
+    fn nodes_22(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let (ln, t) = c.line(section)?;
+        let h: Vec<usize> = c.fields(ln, t, section, "node count", 1)?;
+        for _ in 0..h[0] {
+            let (ln, t) = c.line(section)?;
+            let f: Vec<f64> = c.fields(ln, t, section, "node line", 4)?;
+            let id = f[0] as u64;
+            if f[0] < 0.0 || f[0].fract() != 0.0 {
+                return Err(c.err(
+                    ln,
+                    section,
+                    format!("node tag '{}' is not a positive integer", f[0]),
+                ));
+            }
+            if let Some(first) = self.node_line.insert(id, ln) {
+                return Err(MeshError::Duplicate {
+                    file: c.file.clone(),
+                    line: ln,
+                    card: "$Nodes node".into(),
+                    id,
+                    first_line: first,
+                });
+            }
+            self.node_ids.push(id);
+            self.coords.push([f[1], f[2], f[3]]);
+        }
+        Ok(())
+    }
+
+    /// `$Elements` of a 4.1 file: entity blocks of one type each.
+    fn elements_41(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let (ln, t) = c.line(section)?;
+        let h: Vec<usize> = c.fields(ln, t, section, "header", 4)?;
+        for _ in 0..h[0] {
+            let (ln, t) = c.line(section)?;
+            let b: Vec<u32> = c.fields(ln, t, section, "entity block header", 4)?;
+            let (dim, etag, etype, count) = (b[0], b[1], b[2], b[3]);
+            let Some((nn, _)) = nodes_of_type(etype) else {
+                return Err(MeshError::UnsupportedElement {
+                    file: c.file.clone(),
+                    line: ln,
+                    card: "$Elements block".into(),
+                    element_type: etype.to_string(),
+                });
+            };
+            let physical: Vec<(u32, u32)> = self.entities
+                .get(&(dim, etag))
+                .map(|p| p.iter().map(|&p| (dim, p)).collect())
+                .unwrap_or_default();
+            for _ in 0..count {
+                let (ln, t) = c.line(section)?;
+                let f: Vec<u64> = c.fields(ln, t, section, "element line", 1)?;
+                if f.len() != nn + 1 {
+                    return Err(c.err(
+                        ln,
+                        section,
+                        format!(
+                            "element {} of type {etype} needs {nn} nodes, found {}",
+                            f[0],
+                            f.len() - 1
+                        ),
+                    ));
+                }
+                self.raw.push(RawElement {
+                    line: ln,
+                    tag: f[0],
+                    etype,
+                    nodes: f[1..].to_vec(),
+                    physical: physical.clone(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// `$Elements` of a 2.2 file: type and tags on every line.
+    fn elements_22(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let (ln, t) = c.line(section)?;
+        let h: Vec<usize> = c.fields(ln, t, section, "element count", 1)?;
+        for _ in 0..h[0] {
+            let (ln, t) = c.line(section)?;
+            let f: Vec<u64> = c.fields(ln, t, section, "element line", 3)?;
+            let etype = f[1] as u32;
+            let Some((nn, dim)) = nodes_of_type(etype) else {
+                return Err(MeshError::UnsupportedElement {
+                    file: c.file.clone(),
+                    line: ln,
+                    card: format!("$Elements element {}", f[0]),
+                    element_type: etype.to_string(),
+                });
+            };
+            let ntags = f[2] as usize;
+            if f.len() != 3 + ntags + nn {
+                return Err(c.err(ln, section, format!("element {} of type {etype} with {ntags} tags needs {} fields, found {}", f[0], 3 + ntags + nn, f.len())));
+            }
+            let physical = if ntags >= 1 && f[3] != 0 {
+                vec![(dim, f[3] as u32)]
+            } else {
+                Vec::new()
+            };
+            self.raw.push(RawElement {
+                line: ln,
+                tag: f[0],
+                etype,
+                nodes: f[3 + ntags..].to_vec(),
+                physical,
+            });
+        }
+        Ok(())
+    }
+
+    /// The mesh: node ids resolved to indices, shell and line elements,
+    /// physical groups.
+    fn into_mesh(self, file: &Path) -> Result<Mesh, MeshError> {
+        let index: HashMap<u64, usize> = self.node_ids
+            .iter()
+            .enumerate()
+            .map(|(i, &id)| (id, i))
+            .collect();
+        let mut mesh = Mesh {
+            nodes: self.coords,
+            node_ids: self.node_ids,
+            ..Mesh::default()
+        };
+        let mut groups: BTreeMap<String, (BTreeSet<usize>, Vec<usize>)> = BTreeMap::new();
+        for e in &self.raw {
+            let mut idx = [0usize; crate::shell::MAX_NODES];
+            for (k, id) in e.nodes.iter().enumerate() {
+                idx[k] = *index.get(id).ok_or_else(|| MeshError::Undefined {
+                    file: file.to_path_buf(),
+                    line: e.line,
+                    card: "$Elements element".into(),
+                    id: e.tag,
+                    target_card: "node".into(),
+                    target: *id,
+                })?;
+            }
+            let shell = match e.etype {
+                3 => Some(ElementKind::Quad4),
+                10 => Some(ElementKind::Quad9),
+                2 => Some(ElementKind::Tri3),
+                _ => None,
+            };
+            if let Some(kind) = shell {
+                mesh.elements.push(Element {
+                    kind,
+                    nodes: idx,
+                    property: e.physical.first().map(|p| p.1).unwrap_or(0),
+                    id: e.tag,
+                });
+            } else if e.etype == 1 || e.etype == 8 {
+                mesh.lines.push(LineElement {
+                    nodes: [idx[0], idx[1]],
+                    mid: (e.etype == 8).then_some(idx[2]),
+                    id: e.tag,
+                });
+            }
+            for p in &e.physical {
+                let name = self.names.get(p).cloned().unwrap_or_else(|| p.1.to_string());
+                let g = groups.entry(name).or_default();
+                g.0.extend(idx.iter().take(e.nodes.len()).copied());
+                if shell.is_some() {
+                    g.1.push(mesh.elements.len() - 1);
+                }
+            }
+        }
+        mesh.groups = groups
+            .into_iter()
+            .map(|(name, (nodes, elements))| {
+                (
+                    name,
+                    Group {
+                        nodes: nodes.into_iter().collect(),
+                        elements,
+                    },
+                )
+            })
+            .collect();
+        Ok(mesh)
+    }
 }
 
 /// Write a mesh as Gmsh 4.1 ASCII, atomically.
@@ -497,6 +537,27 @@ pub fn write(path: &Path, mesh: &Mesh) -> Result<(), MeshError> {
 
 /// The Gmsh 4.1 ASCII text of a mesh (see [`write`]).
 pub fn to_string(mesh: &Mesh) -> String {
+    let ent = entities_of(mesh);
+    let tags = node_tags(mesh);
+    let mut s = String::new();
+    s.push_str("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n");
+    write_entities(&mut s, mesh, &ent);
+    write_nodes(&mut s, mesh, &ent, &tags);
+    write_elements(&mut s, mesh, &ent, &tags);
+    s
+}
+
+/// The geometric entities a mesh is written as: one surface per distinct
+/// set of groups holding shell elements, one curve per set of node-only
+/// groups covering lines, one point per other node of such groups. Group
+/// tags are positions in [`Mesh::groups`] + 1.
+struct Entities {
+    surfaces: Vec<(Vec<u32>, Vec<usize>)>,
+    curves: BTreeMap<Vec<u32>, Vec<usize>>,
+    points: BTreeMap<usize, Vec<u32>>,
+}
+
+fn entities_of(mesh: &Mesh) -> Entities {
     let names: Vec<&String> = mesh.groups.keys().collect();
     let tag_of = |i: usize| (i + 1) as u32;
 
@@ -552,19 +613,41 @@ pub fn to_string(mesh: &Mesh) -> String {
         .filter(|(_, v)| !v.is_empty())
         .collect();
 
+    Entities {
+        surfaces,
+        curves,
+        points,
+    }
+}
+
+/// The node tag of each node: the file's ids when they are positive and
+/// unique, else positions + 1.
+fn node_tags(mesh: &Mesh) -> Vec<u64> {
     let ids_ok = {
         let mut seen = std::collections::HashSet::new();
         mesh.node_ids.len() == mesh.nodes.len()
             && mesh.node_ids.iter().all(|&id| id > 0 && seen.insert(id))
     };
-    let node_tag = |i: usize| {
-        if ids_ok {
-            mesh.node_ids[i]
-        } else {
-            i as u64 + 1
-        }
-    };
+    (0..mesh.nodes.len())
+        .map(|i| {
+            if ids_ok {
+                mesh.node_ids[i]
+            } else {
+                i as u64 + 1
+            }
+        })
+        .collect()
 
+}
+
+/// `$PhysicalNames` and `$Entities`.
+fn write_entities(s: &mut String, mesh: &Mesh, ent: &Entities) {
+    let names: Vec<&String> = mesh.groups.keys().collect();
+    let Entities {
+        surfaces,
+        curves,
+        points,
+    } = ent;
     let bbox = |nodes: &mut dyn Iterator<Item = usize>| {
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
@@ -584,11 +667,9 @@ pub fn to_string(mesh: &Mesh) -> String {
         s
     };
 
-    let mut s = String::new();
-    s.push_str("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n");
     // Physical names: a group may appear in several dimensions.
     let mut pn: BTreeSet<(u32, u32)> = BTreeSet::new();
-    for (gs, _) in &surfaces {
+    for (gs, _) in surfaces {
         for &g in gs {
             pn.insert((2, g));
         }
@@ -657,6 +738,14 @@ pub fn to_string(mesh: &Mesh) -> String {
     }
     s.push_str("$EndEntities\n");
 
+}
+
+/// `$Nodes`: one block holding every node.
+fn write_nodes(s: &mut String, mesh: &Mesh, ent: &Entities, tags: &[u64]) {
+    let node_tag = |i: usize| tags[i];
+    let Entities {
+        surfaces, curves, ..
+    } = ent;
     let n = mesh.nodes.len();
     let max_tag = (0..n).map(node_tag).max().unwrap_or(0);
     let (bdim, btag) = if !surfaces.is_empty() {
@@ -679,6 +768,16 @@ pub fn to_string(mesh: &Mesh) -> String {
     }
     s.push_str("$EndNodes\n");
 
+}
+
+/// `$Elements`: one block per (entity, element type).
+fn write_elements(s: &mut String, mesh: &Mesh, ent: &Entities, tags: &[u64]) {
+    let node_tag = |i: usize| tags[i];
+    let Entities {
+        surfaces,
+        curves,
+        points,
+    } = ent;
     // Element blocks: one per (entity, type).
     let mut body = String::new();
     let mut nblocks = 0;
@@ -743,5 +842,4 @@ pub fn to_string(mesh: &Mesh) -> String {
     let _ = writeln!(s, "$Elements\n{nblocks} {tag} {} {tag}", u64::from(tag > 0));
     s.push_str(&body);
     s.push_str("$EndElements\n");
-    s
 }

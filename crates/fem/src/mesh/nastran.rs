@@ -380,206 +380,52 @@ const SKIPPED: &[&str] = &[
     "MAT2", "DOPTPRM", "NLPARM", "TABDMP1", "FREQ", "FREQ1", "TSTEP", "SPCADD", "MPCADD",
 ];
 
+/// An element card as read, before its grid ids are resolved.
+struct RawElem<'c> {
+    card: &'c Card,
+    eid: i64,
+    pid: i64,
+    grids: Vec<(i64, usize)>,
+}
+
+/// What the cards of a deck have given so far; references to other cards
+/// (grids, properties, materials) are resolved by [`Deck::resolve`] once
+/// all are read, so the cards may come in any order.
+#[derive(Default)]
+struct Deck<'c> {
+    mesh: Mesh,
+    /// GRID id → (node index, line).
+    grid_at: HashMap<i64, (usize, usize)>,
+    elem_line: HashMap<i64, usize>,
+    raw_elems: Vec<RawElem<'c>>,
+    pshell: BTreeMap<i64, (Option<i64>, Option<f64>, &'c Card)>,
+    mat1: HashMap<i64, Material>,
+    raw_rbe2: Vec<(&'c Card, i64, (i64, usize), IdList)>,
+    raw_spc: Vec<(&'c Card, i64, Vec<u8>, IdList)>,
+    raw_set: Vec<(&'c Card, i64, IdList)>,
+}
+
 fn build(files: &[PathBuf], lines: &[Line]) -> Result<Mesh, MeshError> {
     let ctx = Ctx { files };
     let cards = cards(files, lines)?;
-    let mut mesh = Mesh::default();
-    let mut grid_at: HashMap<i64, (usize, usize)> = HashMap::new(); // id → (index, line)
-    let mut elem_line: HashMap<i64, usize> = HashMap::new();
-    struct RawElem<'c> {
-        card: &'c Card,
-        eid: i64,
-        pid: i64,
-        grids: Vec<(i64, usize)>,
-    }
-    let mut raw_elems: Vec<RawElem> = Vec::new();
-    let mut pshell: BTreeMap<i64, (Option<i64>, Option<f64>, &Card)> = BTreeMap::new();
-    let mut mat1: HashMap<i64, Material> = HashMap::new();
-    let mut raw_rbe2: Vec<(&Card, i64, (i64, usize), IdList)> = Vec::new();
-    let mut raw_spc: Vec<(&Card, i64, Vec<u8>, IdList)> = Vec::new();
-    let mut raw_set: Vec<(&Card, i64, IdList)> = Vec::new();
-
+    let mut deck = Deck::default();
     for c in &cards {
         match c.name.as_str() {
-            "GRID" => {
-                let id = ctx.req_int(c, 0, "grid id", None)?;
-                if let Some(cp) = ctx.int(c, 1, "CP", Some(id))? {
-                    if cp != 0 {
-                        return Err(ctx.syntax(c, 1, Some(id), format!("coordinate system CP = {cp} is not supported (only the basic system 0)")));
-                    }
-                }
-                let mut x = [0.0; 3];
-                for (d, xd) in x.iter_mut().enumerate() {
-                    *xd = ctx
-                        .real(c, 2 + d, ["X1", "X2", "X3"][d], Some(id))?
-                        .unwrap_or(0.0);
-                }
-                if let Some(cd) = ctx.int(c, 5, "CD", Some(id))? {
-                    if cd != 0 {
-                        return Err(ctx.syntax(c, 5, Some(id), format!("output system CD = {cd} is not supported (only the basic system 0)")));
-                    }
-                }
-                let index = mesh.nodes.len();
-                if let Some(&(_, first)) = grid_at.get(&id) {
-                    return Err(MeshError::Duplicate {
-                        file: files[c.file].clone(),
-                        line: c.line,
-                        card: "GRID".into(),
-                        id: id as u64,
-                        first_line: first,
-                    });
-                }
-                grid_at.insert(id, (index, c.line));
-                mesh.nodes.push(x);
-                mesh.node_ids.push(id as u64);
-                if !ctx.text(c, 6).is_empty() {
-                    let comps = ctx.components(c, 6, id)?;
-                    mesh.spc.push(Spc {
-                        set: 0,
-                        components: comps,
-                        nodes: vec![index],
-                    });
-                }
-            }
-            "CQUAD4" | "CTRIA3" => {
-                let nn = if c.name == "CQUAD4" { 4 } else { 3 };
-                let eid = ctx.req_int(c, 0, "element id", None)?;
-                let pid = ctx.int(c, 1, "PID", Some(eid))?.unwrap_or(eid);
-                let mut grids = Vec::new();
-                for g in 0..nn {
-                    let gid = ctx.req_int(c, 2 + g, &format!("G{}", g + 1), Some(eid))?;
-                    grids.push((gid, c.fields[2 + g].1));
-                }
-                let zoffs = ctx.real(c, 3 + nn, "ZOFFS", Some(eid))?;
-                if zoffs.is_some_and(|z| z != 0.0) {
-                    return Err(ctx.syntax(
-                        c,
-                        3 + nn,
-                        Some(eid),
-                        "offset ZOFFS is not supported".into(),
-                    ));
-                }
-                for k in 4 + nn..c.fields.len() {
-                    if !ctx.text(c, k).is_empty() {
-                        return Err(ctx.syntax(
-                            c,
-                            k,
-                            Some(eid),
-                            format!(
-                                "field '{}' (TFLAG/corner thicknesses) is not supported",
-                                ctx.text(c, k)
-                            ),
-                        ));
-                    }
-                }
-                if let Some(first) = elem_line.insert(eid, c.line) {
-                    return Err(MeshError::Duplicate {
-                        file: files[c.file].clone(),
-                        line: c.line,
-                        card: c.name.clone(),
-                        id: eid as u64,
-                        first_line: first,
-                    });
-                }
-                raw_elems.push(RawElem {
-                    card: c,
-                    eid,
-                    pid,
-                    grids,
-                });
-            }
-            "PSHELL" => {
-                let pid = ctx.req_int(c, 0, "property id", None)?;
-                let mid = ctx.int(c, 1, "MID1", Some(pid))?;
-                let t = ctx.real(c, 2, "T", Some(pid))?;
-                if t.is_some_and(|t| t <= 0.0) {
-                    return Err(ctx.syntax(
-                        c,
-                        2,
-                        Some(pid),
-                        format!("thickness T = {} must be positive", t.unwrap_or(0.0)),
-                    ));
-                }
-                pshell.insert(pid, (mid, t, c));
-            }
-            "MAT1" => {
-                let mid = ctx.req_int(c, 0, "material id", None)?;
-                let e = ctx.real(c, 1, "E", Some(mid))?;
-                let g = ctx.real(c, 2, "G", Some(mid))?;
-                let nu = ctx.real(c, 3, "NU", Some(mid))?;
-                let rho = ctx.real(c, 4, "RHO", Some(mid))?;
-                let (e, nu) = match (e, g, nu) {
-                    (Some(e), _, Some(nu)) => (e, nu),
-                    (Some(e), Some(g), None) => (e, e / (2.0 * g) - 1.0),
-                    (None, Some(g), Some(nu)) => (2.0 * g * (1.0 + nu), nu),
-                    _ => {
-                        return Err(ctx.syntax(
-                            c,
-                            1,
-                            Some(mid),
-                            "two of E, G, NU are needed".into(),
-                        ))
-                    }
-                };
-                let rho = rho.ok_or_else(|| {
-                    ctx.syntax(
-                        c,
-                        4,
-                        Some(mid),
-                        "RHO is blank: modal analysis needs a density".into(),
-                    )
-                })?;
-                if e <= 0.0 || rho <= 0.0 || !(-1.0..0.5).contains(&nu) {
-                    return Err(ctx.syntax(
-                        c,
-                        1,
-                        Some(mid),
-                        format!(
-                            "E = {e}, NU = {nu}, RHO = {rho} is not a valid isotropic material"
-                        ),
-                    ));
-                }
-                mat1.insert(mid, Material { e, nu, rho });
-            }
-            "RBE2" => {
-                let eid = ctx.req_int(c, 0, "element id", None)?;
-                let gn = ctx.req_int(c, 1, "GN", Some(eid))?;
-                let cm = ctx.components(c, 2, eid)?;
-                if cm.len() != 6 {
-                    return Err(ctx.syntax(
-                        c,
-                        2,
-                        Some(eid),
-                        format!(
-                            "CM = '{}': only all six components (123456) are supported",
-                            ctx.text(c, 2)
-                        ),
-                    ));
-                }
-                // Slaves until the end or a real (ALPHA) field.
-                let mut slaves = Vec::new();
-                for k in 3..c.fields.len() {
-                    let t = ctx.text(c, k);
-                    if t.is_empty() {
-                        continue;
-                    }
-                    if t.contains('.') {
-                        break;
-                    }
-                    slaves.push((ctx.req_int(c, k, "GM", Some(eid))?, c.fields[k].1));
-                }
-                raw_rbe2.push((c, eid, (gn, c.fields[1].1), slaves));
-            }
+            "GRID" => deck.grid(&ctx, c)?,
+            "CQUAD4" | "CTRIA3" => deck.shell_element(&ctx, c)?,
+            "PSHELL" => deck.pshell(&ctx, c)?,
+            "MAT1" => deck.mat1(&ctx, c)?,
+            "RBE2" => deck.rbe2(&ctx, c)?,
             "SPC1" => {
                 let sid = ctx.req_int(c, 0, "set id", None)?;
                 let comps = ctx.components(c, 1, sid)?;
                 let list = ctx.id_list(c, 2, "grid id", sid)?;
-                raw_spc.push((c, sid, comps, list));
+                deck.raw_spc.push((c, sid, comps, list));
             }
             "SET1" => {
                 let sid = ctx.req_int(c, 0, "set id", None)?;
                 let list = ctx.id_list(c, 1, "grid id", sid)?;
-                raw_set.push((c, sid, list));
+                deck.raw_set.push((c, sid, list));
             }
             name if SKIPPED.contains(&name) => {}
             name if name.starts_with('C')
@@ -599,104 +445,307 @@ fn build(files: &[PathBuf], lines: &[Line]) -> Result<Mesh, MeshError> {
             _ => {}
         }
     }
+    deck.resolve(files)
+}
 
-    let undefined =
-        |c: &Card, line: usize, id: i64, target_card: &str, target: i64| MeshError::Undefined {
-            file: files[c.file].clone(),
-            line,
-            card: c.name.clone(),
-            id: id as u64,
-            target_card: target_card.into(),
-            target: target as u64,
-        };
-    let node = |c: &Card, id: i64, (g, line): (i64, usize)| {
-        grid_at
-            .get(&g)
-            .map(|x| x.0)
-            .ok_or_else(|| undefined(c, line, id, "GRID", g))
-    };
+impl<'c> Deck<'c> {
+    /// GRID: a node in the basic system, with its permanent SPC if any.
+    fn grid(&mut self, ctx: &Ctx<'_>, c: &'c Card) -> Result<(), MeshError> {
+        let id = ctx.req_int(c, 0, "grid id", None)?;
+        if let Some(cp) = ctx.int(c, 1, "CP", Some(id))? {
+            if cp != 0 {
+                return Err(ctx.syntax(c, 1, Some(id), format!("coordinate system CP = {cp} is not supported (only the basic system 0)")));
+            }
+        }
+        let mut x = [0.0; 3];
+        for (d, xd) in x.iter_mut().enumerate() {
+            *xd = ctx
+                .real(c, 2 + d, ["X1", "X2", "X3"][d], Some(id))?
+                .unwrap_or(0.0);
+        }
+        if let Some(cd) = ctx.int(c, 5, "CD", Some(id))? {
+            if cd != 0 {
+                return Err(ctx.syntax(c, 5, Some(id), format!("output system CD = {cd} is not supported (only the basic system 0)")));
+            }
+        }
+        let index = self.mesh.nodes.len();
+        if let Some(&(_, first)) = self.grid_at.get(&id) {
+            return Err(MeshError::Duplicate {
+                file: ctx.files[c.file].clone(),
+                line: c.line,
+                card: "GRID".into(),
+                id: id as u64,
+                first_line: first,
+            });
+        }
+        self.grid_at.insert(id, (index, c.line));
+        self.mesh.nodes.push(x);
+        self.mesh.node_ids.push(id as u64);
+        if !ctx.text(c, 6).is_empty() {
+            let comps = ctx.components(c, 6, id)?;
+            self.mesh.spc.push(Spc {
+                set: 0,
+                components: comps,
+                nodes: vec![index],
+            });
+        }
+        Ok(())
+    }
 
-    for (&pid, &(mid, t, c)) in &pshell {
-        let material = match mid {
-            Some(m) => Some(
-                *mat1
-                    .get(&m)
-                    .ok_or_else(|| undefined(c, c.line, pid, "MAT1", m))?,
-            ),
-            None => None,
+    /// CQUAD4 / CTRIA3: a shell element without offsets or corner
+    /// thicknesses.
+    fn shell_element(&mut self, ctx: &Ctx<'_>, c: &'c Card) -> Result<(), MeshError> {
+        let nn = if c.name == "CQUAD4" { 4 } else { 3 };
+        let eid = ctx.req_int(c, 0, "element id", None)?;
+        let pid = ctx.int(c, 1, "PID", Some(eid))?.unwrap_or(eid);
+        let mut grids = Vec::new();
+        for g in 0..nn {
+            let gid = ctx.req_int(c, 2 + g, &format!("G{}", g + 1), Some(eid))?;
+            grids.push((gid, c.fields[2 + g].1));
+        }
+        let zoffs = ctx.real(c, 3 + nn, "ZOFFS", Some(eid))?;
+        if zoffs.is_some_and(|z| z != 0.0) {
+            return Err(ctx.syntax(
+                c,
+                3 + nn,
+                Some(eid),
+                "offset ZOFFS is not supported".into(),
+            ));
+        }
+        for k in 4 + nn..c.fields.len() {
+            if !ctx.text(c, k).is_empty() {
+                return Err(ctx.syntax(
+                    c,
+                    k,
+                    Some(eid),
+                    format!(
+                        "field '{}' (TFLAG/corner thicknesses) is not supported",
+                        ctx.text(c, k)
+                    ),
+                ));
+            }
+        }
+        if let Some(first) = self.elem_line.insert(eid, c.line) {
+            return Err(MeshError::Duplicate {
+                file: ctx.files[c.file].clone(),
+                line: c.line,
+                card: c.name.clone(),
+                id: eid as u64,
+                first_line: first,
+            });
+        }
+        self.raw_elems.push(RawElem {
+            card: c,
+            eid,
+            pid,
+            grids,
+        });
+        Ok(())
+    }
+
+    /// PSHELL: thickness and membrane material of a property.
+    fn pshell(&mut self, ctx: &Ctx<'_>, c: &'c Card) -> Result<(), MeshError> {
+        let pid = ctx.req_int(c, 0, "property id", None)?;
+        let mid = ctx.int(c, 1, "MID1", Some(pid))?;
+        let t = ctx.real(c, 2, "T", Some(pid))?;
+        if t.is_some_and(|t| t <= 0.0) {
+            return Err(ctx.syntax(
+                c,
+                2,
+                Some(pid),
+                format!("thickness T = {} must be positive", t.unwrap_or(0.0)),
+            ));
+        }
+        self.pshell.insert(pid, (mid, t, c));
+        Ok(())
+    }
+
+    /// MAT1: an isotropic material from two of E, G, NU and a density.
+    fn mat1(&mut self, ctx: &Ctx<'_>, c: &'c Card) -> Result<(), MeshError> {
+        let mid = ctx.req_int(c, 0, "material id", None)?;
+        let e = ctx.real(c, 1, "E", Some(mid))?;
+        let g = ctx.real(c, 2, "G", Some(mid))?;
+        let nu = ctx.real(c, 3, "NU", Some(mid))?;
+        let rho = ctx.real(c, 4, "RHO", Some(mid))?;
+        let (e, nu) = match (e, g, nu) {
+            (Some(e), _, Some(nu)) => (e, nu),
+            (Some(e), Some(g), None) => (e, e / (2.0 * g) - 1.0),
+            (None, Some(g), Some(nu)) => (2.0 * g * (1.0 + nu), nu),
+            _ => {
+                return Err(ctx.syntax(
+                    c,
+                    1,
+                    Some(mid),
+                    "two of E, G, NU are needed".into(),
+                ))
+            }
         };
-        mesh.properties.insert(
-            pid as u32,
-            FileProperty {
-                thickness: t,
-                material,
-            },
-        );
-    }
-    for e in &raw_elems {
-        let mut idx = [0usize; 4];
-        for (k, &g) in e.grids.iter().enumerate() {
-            idx[k] = node(e.card, e.eid, g)?;
+        let rho = rho.ok_or_else(|| {
+            ctx.syntax(
+                c,
+                4,
+                Some(mid),
+                "RHO is blank: modal analysis needs a density".into(),
+            )
+        })?;
+        if e <= 0.0 || rho <= 0.0 || !(-1.0..0.5).contains(&nu) {
+            return Err(ctx.syntax(
+                c,
+                1,
+                Some(mid),
+                format!(
+                    "E = {e}, NU = {nu}, RHO = {rho} is not a valid isotropic material"
+                ),
+            ));
         }
-        if e.grids.len() == 3 {
-            idx[3] = idx[2];
+        self.mat1.insert(mid, Material { e, nu, rho });
+        Ok(())
+    }
+
+    /// RBE2: a rigid tie of all six components.
+    fn rbe2(&mut self, ctx: &Ctx<'_>, c: &'c Card) -> Result<(), MeshError> {
+        let eid = ctx.req_int(c, 0, "element id", None)?;
+        let gn = ctx.req_int(c, 1, "GN", Some(eid))?;
+        let cm = ctx.components(c, 2, eid)?;
+        if cm.len() != 6 {
+            return Err(ctx.syntax(
+                c,
+                2,
+                Some(eid),
+                format!(
+                    "CM = '{}': only all six components (123456) are supported",
+                    ctx.text(c, 2)
+                ),
+            ));
         }
-        if !pshell.is_empty() && !pshell.contains_key(&e.pid) {
-            return Err(undefined(e.card, e.card.line, e.eid, "PSHELL", e.pid));
+        // Slaves until the end or a real (ALPHA) field.
+        let mut slaves = Vec::new();
+        for k in 3..c.fields.len() {
+            let t = ctx.text(c, k);
+            if t.is_empty() {
+                continue;
+            }
+            if t.contains('.') {
+                break;
+            }
+            slaves.push((ctx.req_int(c, k, "GM", Some(eid))?, c.fields[k].1));
         }
-        mesh.elements.push(Element {
-            kind: if e.grids.len() == 4 {
-                ElementKind::Quad4
-            } else {
-                ElementKind::Tri3
-            },
-            nodes: crate::element_nodes(&idx),
-            property: e.pid as u32,
-            id: e.eid as u64,
-        });
+        self.raw_rbe2.push((c, eid, (gn, c.fields[1].1), slaves));
+        Ok(())
     }
-    for (c, eid, gn, slaves) in &raw_rbe2 {
-        let master = node(c, *eid, *gn)?;
-        let slaves = slaves
-            .iter()
-            .map(|&g| node(c, *eid, g))
-            .collect::<Result<Vec<_>, _>>()?;
-        mesh.rbe2.push(Rbe2 {
-            id: *eid as u64,
-            master,
-            slaves,
-        });
+
+    /// The mesh, with every grid, property and material reference
+    /// resolved.
+    fn resolve(self, files: &[PathBuf]) -> Result<Mesh, MeshError> {
+        let Deck {
+            mut mesh,
+            grid_at,
+            raw_elems,
+            pshell,
+            mat1,
+            raw_rbe2,
+            raw_spc,
+            raw_set,
+            ..
+        } = self;
+        let undefined =
+            |c: &Card, line: usize, id: i64, target_card: &str, target: i64| MeshError::Undefined {
+                file: files[c.file].clone(),
+                line,
+                card: c.name.clone(),
+                id: id as u64,
+                target_card: target_card.into(),
+                target: target as u64,
+            };
+        let node = |c: &Card, id: i64, (g, line): (i64, usize)| {
+            grid_at
+                .get(&g)
+                .map(|x| x.0)
+                .ok_or_else(|| undefined(c, line, id, "GRID", g))
+        };
+
+        for (&pid, &(mid, t, c)) in &pshell {
+            let material = match mid {
+                Some(m) => Some(
+                    *mat1
+                        .get(&m)
+                        .ok_or_else(|| undefined(c, c.line, pid, "MAT1", m))?,
+                ),
+                None => None,
+            };
+            mesh.properties.insert(
+                pid as u32,
+                FileProperty {
+                    thickness: t,
+                    material,
+                },
+            );
+        }
+        for e in &raw_elems {
+            let mut idx = [0usize; 4];
+            for (k, &g) in e.grids.iter().enumerate() {
+                idx[k] = node(e.card, e.eid, g)?;
+            }
+            if e.grids.len() == 3 {
+                idx[3] = idx[2];
+            }
+            if !pshell.is_empty() && !pshell.contains_key(&e.pid) {
+                return Err(undefined(e.card, e.card.line, e.eid, "PSHELL", e.pid));
+            }
+            mesh.elements.push(Element {
+                kind: if e.grids.len() == 4 {
+                    ElementKind::Quad4
+                } else {
+                    ElementKind::Tri3
+                },
+                nodes: crate::element_nodes(&idx),
+                property: e.pid as u32,
+                id: e.eid as u64,
+            });
+        }
+        for (c, eid, gn, slaves) in &raw_rbe2 {
+            let master = node(c, *eid, *gn)?;
+            let slaves = slaves
+                .iter()
+                .map(|&g| node(c, *eid, g))
+                .collect::<Result<Vec<_>, _>>()?;
+            mesh.rbe2.push(Rbe2 {
+                id: *eid as u64,
+                master,
+                slaves,
+            });
+        }
+        for (c, sid, comps, list) in &raw_spc {
+            let nodes = list
+                .iter()
+                .map(|&g| node(c, *sid, g))
+                .collect::<Result<Vec<_>, _>>()?;
+            let g = mesh
+                .groups
+                .entry(format!("spc{sid}"))
+                .or_insert_with(Group::default);
+            g.nodes.extend(nodes.iter().copied());
+            mesh.spc.push(Spc {
+                set: *sid as u64,
+                components: comps.clone(),
+                nodes,
+            });
+        }
+        for (c, sid, list) in &raw_set {
+            let nodes = list
+                .iter()
+                .map(|&g| node(c, *sid, g))
+                .collect::<Result<Vec<_>, _>>()?;
+            mesh.groups
+                .entry(format!("set{sid}"))
+                .or_insert_with(Group::default)
+                .nodes
+                .extend(nodes);
+        }
+        for g in mesh.groups.values_mut() {
+            g.nodes.sort_unstable();
+            g.nodes.dedup();
+        }
+        Ok(mesh)
     }
-    for (c, sid, comps, list) in &raw_spc {
-        let nodes = list
-            .iter()
-            .map(|&g| node(c, *sid, g))
-            .collect::<Result<Vec<_>, _>>()?;
-        let g = mesh
-            .groups
-            .entry(format!("spc{sid}"))
-            .or_insert_with(Group::default);
-        g.nodes.extend(nodes.iter().copied());
-        mesh.spc.push(Spc {
-            set: *sid as u64,
-            components: comps.clone(),
-            nodes,
-        });
-    }
-    for (c, sid, list) in &raw_set {
-        let nodes = list
-            .iter()
-            .map(|&g| node(c, *sid, g))
-            .collect::<Result<Vec<_>, _>>()?;
-        mesh.groups
-            .entry(format!("set{sid}"))
-            .or_insert_with(Group::default)
-            .nodes
-            .extend(nodes);
-    }
-    for g in mesh.groups.values_mut() {
-        g.nodes.sort_unstable();
-        g.nodes.dedup();
-    }
-    Ok(mesh)
 }
