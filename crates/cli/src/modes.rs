@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use clonk_fem::classify::{ClassifiedMode, ModeKind};
 use clonk_fem::eigen::Want;
-use clonk_fem::modal::{analyse_with, ModalResult};
+use clonk_fem::modal::{analyse_with, ModalOptions, ModalResult};
 use clonk_model::component::shell_model;
 use clonk_model::units::Dim;
 use clonk_signal::h5::{Attr, FileKind, H5File};
@@ -106,7 +106,11 @@ pub fn run(a: &ModesArgs<'_>) -> anyhow::Result<Outcome> {
             Want::First(n) => format!("the first {n} modes"),
         }
     );
-    let res = match analyse_with(&sc.model, &sc.masters, &sc.clamp, want, true, a.cyclic) {
+    let opts = ModalOptions {
+        cyclic: a.cyclic,
+        ..ModalOptions::default()
+    };
+    let res = match analyse_with(&sc.model, &sc.masters, &sc.clamp, want, &opts) {
         Ok(r) => r,
         Err(e) => {
             eprintln!(

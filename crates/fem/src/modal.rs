@@ -175,30 +175,48 @@ pub fn principal_axis(nodes: &[[f64; 3]]) -> Option<Cylinder> {
     Cylinder::fit(nodes)
 }
 
+/// How [`analyse_with`] runs; the default classifies the modes and uses
+/// the harmonic solver whenever the system is rotationally periodic.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModalOptions {
+    /// Classify the modes on the cylinder fitted to the shell's nodes
+    /// (degenerate pairs within [`PAIR_TOL`] relative).
+    pub classify: bool,
+    /// Solve a rotationally periodic system harmonic by harmonic
+    /// ([`crate::cyclic`], when the reduced K and M pass its check) instead
+    /// of as one sparse problem.
+    pub cyclic: bool,
+}
+
+impl Default for ModalOptions {
+    fn default() -> Self {
+        Self {
+            classify: true,
+            cyclic: true,
+        }
+    }
+}
+
 /// Modal analysis of a tied mesh: assemble, apply RBE2 ties and the clamps
 /// of the named interfaces, solve for the modes `want` asks for, expand to
-/// all nodes and, when `classify` is set, classify them on the fitted
-/// cylinder (degenerate pairs within `pair_tol` relative).
+/// all nodes and classify them ([`ModalOptions::default`]).
 pub fn analyse(
     model: &ShellModel,
     masters: &[(String, usize)],
     clamp: &[String],
     want: Want,
-    classify: bool,
 ) -> Result<ModalResult, ModalError> {
-    analyse_with(model, masters, clamp, want, classify, true)
+    analyse_with(model, masters, clamp, want, &ModalOptions::default())
 }
 
-/// [`analyse`], choosing whether a rotationally periodic system is solved
-/// harmonic by harmonic ([`crate::cyclic`], when `cyclic` is set and the
-/// reduced K and M pass its check) or as one sparse problem.
+/// [`analyse`] with the classification and the harmonic solver chosen by
+/// `opts`.
 pub fn analyse_with(
     model: &ShellModel,
     masters: &[(String, usize)],
     clamp: &[String],
     want: Want,
-    classify: bool,
-    cyclic: bool,
+    opts: &ModalOptions,
 ) -> Result<ModalResult, ModalError> {
     let fem = |stage: &'static str| move |source: FemError| ModalError::Fem { stage, source };
     let mut timings = Timings::default();
@@ -224,7 +242,7 @@ pub fn analyse_with(
     timings.reduction = t0.elapsed().as_secs_f64();
 
     let t0 = Instant::now();
-    let (sym, cyclic_fallback) = if cyclic {
+    let (sym, cyclic_fallback) = if opts.cyclic {
         match crate::cyclic::Cyclic::detect(kr.as_ref(), mr.as_ref(), red.dofs(), &model.mesh.nodes)
         {
             Ok(c) => (Some(c), None),
@@ -262,7 +280,7 @@ pub fn analyse_with(
         }
     }
     let frequencies_hz = modes.frequencies_hz();
-    let (classes, cylinder) = if classify {
+    let (classes, cylinder) = if opts.classify {
         // Fit the axis to the shell's own nodes, not to the masters.
         let master_set: std::collections::BTreeSet<usize> = masters.iter().map(|m| m.1).collect();
         let shell_nodes: Vec<[f64; 3]> = model

@@ -243,7 +243,6 @@ fn clamped_free_fem_hz(tube: &Tube) -> f64 {
         &tube.masters,
         &["end_a".to_string()],
         Want::below_hz(2500.0),
-        true,
     )
     .unwrap();
     let classes = r.classes.unwrap();
