@@ -270,8 +270,8 @@ impl Reduction {
                                 acc.y_mark[i] = true;
                                 acc.y_list.push(i);
                             }
-                            for w in 0..W {
-                                acc.y[i][w] += vals[w][s] * b;
+                            for (yw, v) in acc.y[i].iter_mut().zip(&vals) {
+                                *yw += v[s] * b;
                             }
                         }
                     }
@@ -284,8 +284,8 @@ impl Reduction {
                                 acc.z_mark[r] = true;
                                 acc.z_list.push(r);
                             }
-                            for w in 0..W {
-                                acc.z[r][w] += self.row_val[s] * yi[w];
+                            for (zw, y) in acc.z[r].iter_mut().zip(&yi) {
+                                *zw += self.row_val[s] * y;
                             }
                         }
                     }

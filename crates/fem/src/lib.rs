@@ -10,11 +10,6 @@
 //! M, boundary conditions and RBE2 ties are applied by a transformation
 //! `u = T u_r`, the eigen solver returns modes, and `classify` names them.
 
-// Element kernels index several arrays by the same node or Gauss-point
-// number; iterator chains would hide that correspondence. `!(x > 0.0)` is
-// the deliberate NaN-rejecting form of a positivity check.
-#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
-
 pub mod assembly;
 pub mod constraints;
 pub mod error;

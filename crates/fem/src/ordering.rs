@@ -357,8 +357,8 @@ fn dissect(
         side,
     );
     if opts.best_axis {
-        for a in 0..3 {
-            if a != widest && ext[a] > 0.0 {
+        for (a, &e) in ext.iter().enumerate() {
+            if a != widest && e > 0.0 {
                 let s = split(&sorted_along(&set, coords, a), coords, a, adj, side);
                 if s.sep.len() < best.sep.len() {
                     best = s;

@@ -170,7 +170,7 @@ impl Cyclic {
             // node's 6×6 diagonal block of K is invariant under the
             // rotation, so it must repeat from sector to sector.
             let worst = diagonal_block_mismatch(k, &rings, &node_dofs, nsec);
-            if !(worst <= 1e-9) {
+            if worst.is_nan() || worst > 1e-9 {
                 last = NotCyclic::Matrix {
                     matrix: "K",
                     mismatch: worst,
@@ -203,10 +203,10 @@ impl Cyclic {
         for ring in rings {
             let p = ring.len() / nsec;
             for t in 0..p {
+                let orbit: Vec<&[usize; 6]> =
+                    (0..nsec).map(|kk| &node_dofs[&ring[t + p * kk].3]).collect();
                 for c in 0..6 {
-                    for kk in 0..nsec {
-                        dof_of.push(node_dofs[&ring[t + p * kk].3][c]);
-                    }
+                    dof_of.extend(orbit.iter().map(|dofs| dofs[c]));
                     slots += 1;
                 }
             }
@@ -231,7 +231,7 @@ impl Cyclic {
         for (name, mat, terms) in [("K", k, &cyc.k_terms), ("M", m, &cyc.m_terms)] {
             let mismatch = cyc.check(mat, terms);
             cyc.mismatch = cyc.mismatch.max(mismatch);
-            if !(mismatch <= 1e-9) {
+            if mismatch.is_nan() || mismatch > 1e-9 {
                 return Err(NotCyclic::Matrix {
                     matrix: name,
                     mismatch,
@@ -284,8 +284,7 @@ impl Cyclic {
                 let c2 = (s2 % 6) as usize;
                 let base = s2 - c2 as u32 + 3 * (c2 as u32 / 3);
                 let r = &self.rot[k2 as usize];
-                for cp in 0..3 {
-                    let f = r[c2 % 3][cp];
+                for (cp, &f) in r[c2 % 3].iter().enumerate() {
                     if f != 0.0 {
                         *acc.entry((s as u32, base + cp as u32, k2)).or_insert(0.0) += v * f;
                     }

@@ -121,6 +121,9 @@ impl Tying {
     }
 
     /// Writes the assumed strain rows at (r, s) into `rows`.
+    // i and j number the tying points along r and s: they index the
+    // Lagrange weights and the tied rows together, as in the formulas.
+    #[allow(clippy::needless_range_loop)]
     fn interpolate(&self, r: f64, s: f64, rows: &mut [[f64; NDOF]; 5]) {
         let (lr, ls, qr, qs) = (lin(r), lin(s), quad(r), quad(s));
         for row in rows.iter_mut() {

@@ -298,7 +298,7 @@ pub(crate) fn add_material_point<const D: usize>(
     w: f64,
 ) -> Result<(), FemError> {
     let det = dot(g[0], cross(g[1], g[2]));
-    if !(det > 0.0) {
+    if det.is_nan() || det <= 0.0 {
         return Err(FemError::DegenerateGeometry {
             reason: format!("Jacobian determinant {det:e} is not positive"),
         });
@@ -386,7 +386,7 @@ pub(crate) fn add_drilling_point(
     let g = base_vectors(geo, sh, 0.0, 0.0);
     let an = cross(g[0], g[1]);
     let area = norm(an);
-    if !(area > 0.0) {
+    if area.is_nan() || area <= 0.0 {
         return Err(FemError::DegenerateGeometry {
             reason: "zero mid-surface area element".into(),
         });
@@ -429,7 +429,7 @@ pub(crate) fn add_mass_point(
     let ndof = 6 * sh.n;
     let g = base_vectors(geo, sh, 0.0, 0.0);
     let area = norm(cross(g[0], g[1]));
-    if !(area > 0.0) {
+    if area.is_nan() || area <= 0.0 {
         return Err(FemError::DegenerateGeometry {
             reason: "zero mid-surface area element".into(),
         });
