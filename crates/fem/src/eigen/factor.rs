@@ -16,9 +16,9 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, Mat, MatMut, Par, Side};
 
 use super::kernels::{csc_matvec_into, norm};
-use crate::rng::SplitMix;
 use super::{EigenError, EigenStats, Ordering};
 use crate::ordering as ord;
+use crate::rng::SplitMix;
 
 /// The lower-triangular union pattern of K and M, with maps from their
 /// entries to its slots, so that `K − σM` is filled without allocation.

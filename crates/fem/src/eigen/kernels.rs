@@ -397,4 +397,3 @@ impl<'a> SymProduct<'a> {
         }
     }
 }
-

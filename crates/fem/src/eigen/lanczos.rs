@@ -9,8 +9,8 @@ use faer::{Accum, Mat, MatRef, Par, Side};
 
 use super::factor::{Factor, ShiftedMatrix};
 use super::kernels::{csc_matvec_into, sym_matmat_into};
-use crate::rng::SplitMix;
 use super::{EigenError, EigenStats};
+use crate::rng::SplitMix;
 
 /// Locked (converged) eigenpairs, M-orthonormal.
 pub(super) struct Locked {

@@ -232,7 +232,6 @@ impl Modes {
     }
 }
 
-
 /// Solve `K φ = λ M φ` for the modes selected by `opts.want`.
 pub fn solve(
     k: SparseColMatRef<'_, usize, f64>,

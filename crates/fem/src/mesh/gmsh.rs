@@ -182,9 +182,9 @@ pub fn parse(text: &str, file: &Path) -> Result<Mesh, MeshError> {
             "PhysicalNames" => s.physical_names(&mut c, &section)?,
             "Entities" => s.entities(&mut c, &section)?,
             "Nodes" | "Elements" => {
-                let v = s.version.ok_or_else(|| {
-                    c.err(n, &section, format!("${section} before $MeshFormat"))
-                })?;
+                let v = s
+                    .version
+                    .ok_or_else(|| c.err(n, &section, format!("${section} before $MeshFormat")))?;
                 match (section.as_str(), v == 4.1) {
                     ("Nodes", true) => s.nodes_41(&mut c, &section)?,
                     ("Nodes", false) => s.nodes_22(&mut c, &section)?,
@@ -387,7 +387,8 @@ impl Sections {
                     element_type: etype.to_string(),
                 });
             };
-            let physical: Vec<(u32, u32)> = self.entities
+            let physical: Vec<(u32, u32)> = self
+                .entities
                 .get(&(dim, etag))
                 .map(|p| p.iter().map(|&p| (dim, p)).collect())
                 .unwrap_or_default();
@@ -435,7 +436,16 @@ impl Sections {
             };
             let ntags = f[2] as usize;
             if f.len() != 3 + ntags + nn {
-                return Err(c.err(ln, section, format!("element {} of type {etype} with {ntags} tags needs {} fields, found {}", f[0], 3 + ntags + nn, f.len())));
+                return Err(c.err(
+                    ln,
+                    section,
+                    format!(
+                        "element {} of type {etype} with {ntags} tags needs {} fields, found {}",
+                        f[0],
+                        3 + ntags + nn,
+                        f.len()
+                    ),
+                ));
             }
             let physical = if ntags >= 1 && f[3] != 0 {
                 vec![(dim, f[3] as u32)]
@@ -456,7 +466,8 @@ impl Sections {
     /// The mesh: node ids resolved to indices, shell and line elements,
     /// physical groups.
     fn into_mesh(self, file: &Path) -> Result<Mesh, MeshError> {
-        let index: HashMap<u64, usize> = self.node_ids
+        let index: HashMap<u64, usize> = self
+            .node_ids
             .iter()
             .enumerate()
             .map(|(i, &id)| (id, i))
@@ -500,7 +511,11 @@ impl Sections {
                 });
             }
             for p in &e.physical {
-                let name = self.names.get(p).cloned().unwrap_or_else(|| p.1.to_string());
+                let name = self
+                    .names
+                    .get(p)
+                    .cloned()
+                    .unwrap_or_else(|| p.1.to_string());
                 let g = groups.entry(name).or_default();
                 g.0.extend(idx.iter().take(e.nodes.len()).copied());
                 if shell.is_some() {
@@ -637,7 +652,6 @@ fn node_tags(mesh: &Mesh) -> Vec<u64> {
             }
         })
         .collect()
-
 }
 
 /// `$PhysicalNames` and `$Entities`.
@@ -737,7 +751,6 @@ fn write_entities(s: &mut String, mesh: &Mesh, ent: &Entities) {
         );
     }
     s.push_str("$EndEntities\n");
-
 }
 
 /// `$Nodes`: one block holding every node.
@@ -767,7 +780,6 @@ fn write_nodes(s: &mut String, mesh: &Mesh, ent: &Entities, tags: &[u64]) {
         }
     }
     s.push_str("$EndNodes\n");
-
 }
 
 /// `$Elements`: one block per (entity, element type).

@@ -454,7 +454,14 @@ impl<'c> Deck<'c> {
         let id = ctx.req_int(c, 0, "grid id", None)?;
         if let Some(cp) = ctx.int(c, 1, "CP", Some(id))? {
             if cp != 0 {
-                return Err(ctx.syntax(c, 1, Some(id), format!("coordinate system CP = {cp} is not supported (only the basic system 0)")));
+                return Err(ctx.syntax(
+                    c,
+                    1,
+                    Some(id),
+                    format!(
+                        "coordinate system CP = {cp} is not supported (only the basic system 0)"
+                    ),
+                ));
             }
         }
         let mut x = [0.0; 3];
@@ -465,7 +472,12 @@ impl<'c> Deck<'c> {
         }
         if let Some(cd) = ctx.int(c, 5, "CD", Some(id))? {
             if cd != 0 {
-                return Err(ctx.syntax(c, 5, Some(id), format!("output system CD = {cd} is not supported (only the basic system 0)")));
+                return Err(ctx.syntax(
+                    c,
+                    5,
+                    Some(id),
+                    format!("output system CD = {cd} is not supported (only the basic system 0)"),
+                ));
             }
         }
         let index = self.mesh.nodes.len();
@@ -505,12 +517,7 @@ impl<'c> Deck<'c> {
         }
         let zoffs = ctx.real(c, 3 + nn, "ZOFFS", Some(eid))?;
         if zoffs.is_some_and(|z| z != 0.0) {
-            return Err(ctx.syntax(
-                c,
-                3 + nn,
-                Some(eid),
-                "offset ZOFFS is not supported".into(),
-            ));
+            return Err(ctx.syntax(c, 3 + nn, Some(eid), "offset ZOFFS is not supported".into()));
         }
         for k in 4 + nn..c.fields.len() {
             if !ctx.text(c, k).is_empty() {
@@ -571,14 +578,7 @@ impl<'c> Deck<'c> {
             (Some(e), _, Some(nu)) => (e, nu),
             (Some(e), Some(g), None) => (e, e / (2.0 * g) - 1.0),
             (None, Some(g), Some(nu)) => (2.0 * g * (1.0 + nu), nu),
-            _ => {
-                return Err(ctx.syntax(
-                    c,
-                    1,
-                    Some(mid),
-                    "two of E, G, NU are needed".into(),
-                ))
-            }
+            _ => return Err(ctx.syntax(c, 1, Some(mid), "two of E, G, NU are needed".into())),
         };
         let rho = rho.ok_or_else(|| {
             ctx.syntax(
@@ -593,9 +593,7 @@ impl<'c> Deck<'c> {
                 c,
                 1,
                 Some(mid),
-                format!(
-                    "E = {e}, NU = {nu}, RHO = {rho} is not a valid isotropic material"
-                ),
+                format!("E = {e}, NU = {nu}, RHO = {rho} is not a valid isotropic material"),
             ));
         }
         self.mat1.insert(mid, Material { e, nu, rho });
