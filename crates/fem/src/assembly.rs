@@ -11,6 +11,7 @@
 use std::collections::BTreeMap;
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use crate::error::FemError;
@@ -352,13 +353,10 @@ fn element_geometries(model: &ShellModel) -> Result<Vec<ElementGeometry>, FemErr
     let mut normals = Vec::with_capacity(mesh.elements.len());
     for el in &mesh.elements {
         let n = node_count(el.kind);
-        let mut x = [[0.0; 3]; MAX_NODES];
-        for k in 0..n {
-            x[k] = mesh.nodes[el.nodes[k]];
-        }
+        let x = node_points(mesh, el);
         let mut g = ElementGeometry::flat(&x, n);
         let own = g.node_normals(n);
-        if own[..n].contains(&[0.0; 3]) {
+        if own[..n].contains(&Vector3::zeros()) {
             return Err(FemError::BadElement {
                 element: el.id,
                 reason: "zero area".into(),
@@ -370,26 +368,25 @@ fn element_geometries(model: &ShellModel) -> Result<Vec<ElementGeometry>, FemErr
     }
     if let Directors::Averaged { crease_deg } = model.directors {
         let cos_crease = crease_deg.to_radians().cos();
-        let mut avg = vec![[0.0f64; 3]; mesh.nodes.len()];
+        let mut avg = vec![Vector3::<f64>::zeros(); mesh.nodes.len()];
         for (e, el) in mesh.elements.iter().enumerate() {
             let n = node_count(el.kind);
             let area = approx_area(&geos[e].x, n);
             for (k, &a) in el.nodes[..n].iter().enumerate() {
-                for i in 0..3 {
-                    avg[a][i] += area * normals[e][k][i];
-                }
+                avg[a] += normals[e][k] * area;
             }
         }
         for v in avg.iter_mut() {
-            let l = shell::norm(*v);
+            let l = v.norm();
             if l > 0.0 {
-                *v = shell::scale(*v, 1.0 / l);
+                *v *= 1.0 / l;
             }
         }
         for (e, el) in mesh.elements.iter().enumerate() {
-            for k in 0..node_count(el.kind) {
-                let v = avg[el.nodes[k]];
-                if shell::dot(v, normals[e][k]) >= cos_crease {
+            let n = node_count(el.kind);
+            for (k, &node) in el.nodes[..n].iter().enumerate() {
+                let v = avg[node];
+                if v.dot(&normals[e][k]) >= cos_crease {
                     geos[e].director[k] = v;
                 }
             }
@@ -398,22 +395,28 @@ fn element_geometries(model: &ShellModel) -> Result<Vec<ElementGeometry>, FemErr
     Ok(geos)
 }
 
-fn approx_area(x: &[[f64; 3]; MAX_NODES], n: usize) -> f64 {
+fn approx_area(x: &[Vector3<f64>; MAX_NODES], n: usize) -> f64 {
     let c = if n == 4 || n == 9 {
-        shell::cross(shell::sub(x[2], x[0]), shell::sub(x[3], x[1]))
+        (x[2] - x[0]).cross(&(x[3] - x[1]))
     } else {
-        shell::cross(shell::sub(x[1], x[0]), shell::sub(x[2], x[0]))
+        (x[1] - x[0]).cross(&(x[2] - x[0]))
     };
-    0.5 * shell::norm(c)
+    0.5 * c.norm()
+}
+
+/// The coordinates of an element's nodes (unused entries zero).
+fn node_points(mesh: &Mesh, el: &crate::Element) -> [[f64; 3]; MAX_NODES] {
+    let mut x = [[0.0; 3]; MAX_NODES];
+    let n = node_count(el.kind);
+    for (xk, &node) in x.iter_mut().zip(&el.nodes[..n]) {
+        *xk = mesh.nodes[node];
+    }
+    x
 }
 
 /// Unit normal of element `e` of `mesh` (flat approximation).
-pub fn normal_of(mesh: &Mesh, e: usize) -> [f64; 3] {
+pub fn normal_of(mesh: &Mesh, e: usize) -> Vector3<f64> {
     let el = &mesh.elements[e];
-    let n = node_count(el.kind);
-    let mut x = [[0.0; 3]; MAX_NODES];
-    for k in 0..n {
-        x[k] = mesh.nodes[el.nodes[k]];
-    }
-    element_normal(&x, n)
+    let g = ElementGeometry::flat(&node_points(mesh, el), node_count(el.kind));
+    element_normal(&g.x, node_count(el.kind))
 }

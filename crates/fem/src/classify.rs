@@ -15,8 +15,7 @@
 //! (number of half-waves along the tube, for either end condition).
 
 use faer::MatRef;
-
-use crate::shell::{cross, dot};
+use nalgebra::Vector3;
 
 /// Errors of the classification.
 #[derive(Debug, thiserror::Error)]
@@ -34,8 +33,8 @@ pub enum ClassifyError {
 /// The cylinder's axis: a point on it and its direction (any length).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cylinder {
-    pub origin: [f64; 3],
-    pub axis: [f64; 3],
+    pub origin: Vector3<f64>,
+    pub axis: Vector3<f64>,
 }
 
 impl Cylinder {
@@ -64,8 +63,8 @@ impl Cylinder {
         // Eigenvalues ascending: the last vector is the largest spread.
         let v = eig.U().col(2);
         Some(Cylinder {
-            origin: c,
-            axis: [v[0], v[1], v[2]],
+            origin: Vector3::from(c),
+            axis: Vector3::new(v[0], v[1], v[2]),
         })
     }
 }
@@ -124,28 +123,26 @@ pub struct ClassifiedMode {
 /// A cylinder's frame: origin, unit axis and two unit vectors across it
 /// (e1 × e2 = a), so that θ = atan2(ρ·e2, ρ·e1) is measured about a.
 pub(crate) struct Frame {
-    pub(crate) o: [f64; 3],
-    pub(crate) a: [f64; 3],
-    pub(crate) e1: [f64; 3],
-    pub(crate) e2: [f64; 3],
+    pub(crate) o: Vector3<f64>,
+    pub(crate) a: Vector3<f64>,
+    pub(crate) e1: Vector3<f64>,
+    pub(crate) e2: Vector3<f64>,
 }
 
 impl Frame {
     pub(crate) fn new(c: &Cylinder) -> Result<Self, ClassifyError> {
-        let l = dot(c.axis, c.axis).sqrt();
+        let l = c.axis.norm();
         if l == 0.0 || !l.is_finite() {
-            return Err(ClassifyError::Axis(c.axis));
+            return Err(ClassifyError::Axis(c.axis.into()));
         }
-        let a = c.axis.map(|v| v / l);
+        let a = c.axis / l;
         let trial = if a[0].abs() < 0.9 {
-            [1.0, 0.0, 0.0]
+            Vector3::x()
         } else {
-            [0.0, 1.0, 0.0]
+            Vector3::y()
         };
-        let e1 = cross(a, trial);
-        let n1 = dot(e1, e1).sqrt();
-        let e1 = e1.map(|v| v / n1);
-        let e2 = cross(a, e1);
+        let e1 = a.cross(&trial).normalize();
+        let e2 = a.cross(&e1);
         Ok(Self {
             o: c.origin,
             a,
@@ -163,7 +160,7 @@ struct Rings {
     /// Per ring: axial coordinate and (node, θ, trapezoid weight) sorted by θ.
     rings: Vec<Ring>,
     /// Per node: (e_r, e_θ).
-    basis: Vec<([f64; 3], [f64; 3])>,
+    basis: Vec<(Vector3<f64>, Vector3<f64>)>,
     frame: Frame,
 }
 
@@ -171,21 +168,17 @@ impl Rings {
     fn new(nodes: &[[f64; 3]], cyl: &Cylinder) -> Result<Self, ClassifyError> {
         let frame = Frame::new(cyl)?;
         let mut pts = Vec::with_capacity(nodes.len());
-        let mut basis = vec![([0.0; 3], [0.0; 3]); nodes.len()];
+        let mut basis = vec![(Vector3::zeros(), Vector3::zeros()); nodes.len()];
         let mut radii = Vec::new();
         for (i, p) in nodes.iter().enumerate() {
-            let d = [p[0] - frame.o[0], p[1] - frame.o[1], p[2] - frame.o[2]];
-            let s = dot(d, frame.a);
-            let rho = [
-                d[0] - s * frame.a[0],
-                d[1] - s * frame.a[1],
-                d[2] - s * frame.a[2],
-            ];
-            let r = dot(rho, rho).sqrt();
-            let theta = dot(rho, frame.e2).atan2(dot(rho, frame.e1));
+            let d = Vector3::from(*p) - frame.o;
+            let s = d.dot(&frame.a);
+            let rho = d - frame.a * s;
+            let r = rho.norm();
+            let theta = rho.dot(&frame.e2).atan2(rho.dot(&frame.e1));
             if r > 0.0 {
-                let er = rho.map(|v| v / r);
-                basis[i] = (er, cross(frame.a, er));
+                let er = rho / r;
+                basis[i] = (er, frame.a.cross(&er));
             }
             radii.push(r);
             pts.push((s, r, theta, i));
@@ -249,9 +242,9 @@ impl Rings {
         let mut coef = vec![vec![[(0.0, 0.0); 3]; nmax + 1]; nr];
         for (ri, (_, ring)) in self.rings.iter().enumerate() {
             for &(node, theta, w) in ring {
-                let u = [shape[6 * node], shape[6 * node + 1], shape[6 * node + 2]];
+                let u = Vector3::new(shape[6 * node], shape[6 * node + 1], shape[6 * node + 2]);
                 let (er, et) = self.basis[node];
-                let comp = [dot(u, er), dot(u, et), dot(u, self.frame.a)];
+                let comp = [u.dot(&er), u.dot(&et), u.dot(&self.frame.a)];
                 // cos nθ, sin nθ by the angle-addition recurrence (one
                 // sin_cos per node instead of one per harmonic).
                 let (s1, c1) = theta.sin_cos();

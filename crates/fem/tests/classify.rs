@@ -14,6 +14,7 @@ use clonk_fem::classify::Cylinder;
 use clonk_fem::classify::{classify, classify_all, ModeKind};
 use clonk_fem::mesh::tube::{generate, TubeSpec};
 use faer::Mat;
+use nalgebra::Vector3;
 
 const R: f64 = 0.03862; // m, front tube (driveline-data.md)
 const L: f64 = 0.589; // m
@@ -28,8 +29,8 @@ fn mesh() -> clonk_fem::Mesh {
 
 fn axis() -> Cylinder {
     Cylinder {
-        origin: [0.0, 0.0, 0.0],
-        axis: [1.0, 0.0, 0.0],
+        origin: Vector3::zeros(),
+        axis: Vector3::x(),
     }
 }
 

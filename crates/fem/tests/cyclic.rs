@@ -23,6 +23,7 @@ use clonk_fem::{Assembly, Reduction, ShellModel, ShellSection};
 use faer::linalg::solvers::Solve;
 use faer::sparse::SparseColMat;
 use faer::{Mat, Side};
+use nalgebra::Vector3;
 use tube_modes::{clamp_by_rbe2, STEEL, THICKNESS};
 
 const R: f64 = 38.62e-3;
@@ -139,8 +140,8 @@ fn harmonic_modes_equal_the_general_solve() {
     }
     let freqs = harmonic.modes.frequencies_hz();
     let cyl = Cylinder {
-        origin: [0.0; 3],
-        axis: [1.0, 0.0, 0.0],
+        origin: Vector3::zeros(),
+        axis: Vector3::x(),
     };
     let classes = classify_all(&t.model.mesh.nodes, &cyl, &freqs, shapes.as_ref(), 1e-3).unwrap();
     for (c, &h) in classes.iter().zip(&harmonic.harmonic) {
@@ -191,8 +192,8 @@ fn harmonic_modes_equal_the_general_solve_mitc9() {
     }
     let freqs = harmonic.modes.frequencies_hz();
     let cyl = Cylinder {
-        origin: [0.0; 3],
-        axis: [1.0, 0.0, 0.0],
+        origin: Vector3::zeros(),
+        axis: Vector3::x(),
     };
     let classes = classify_all(&t.model.mesh.nodes, &cyl, &freqs, shapes.as_ref(), 1e-3).unwrap();
     for (c, &h) in classes.iter().zip(&harmonic.harmonic) {

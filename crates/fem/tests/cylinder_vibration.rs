@@ -43,6 +43,7 @@ use clonk_fem::eigen::{solve, EigenOptions, Want};
 use clonk_fem::mesh::tube::{generate, TubeSpec};
 use clonk_fem::{Assembly, Constraints, Material, Reduction, ShellModel, ShellSection};
 use faer::{Mat, Side};
+use nalgebra::Vector3;
 
 const R: f64 = 0.03862;
 const L: f64 = 0.589;
@@ -177,8 +178,8 @@ fn simply_supported(order: usize, around: usize, along: usize, tol: f64) {
         }
     }
     let cyl = Cylinder {
-        origin: [0.0; 3],
-        axis: [1.0, 0.0, 0.0],
+        origin: Vector3::zeros(),
+        axis: Vector3::x(),
     };
     let classes = classify_all(&model.mesh.nodes, &cyl, &freqs, shapes.as_ref(), 1e-3).unwrap();
     for cm in &classes {

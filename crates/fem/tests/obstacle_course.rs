@@ -21,6 +21,7 @@ use clonk_fem::shell::canonical::{
 use clonk_fem::shell::{mitc3, mitc4, mitc9, ElementGeometry, ShellSection, DEFAULT_DRILLING};
 use clonk_fem::{Assembly, Directors, ElementKind, Material, Reduction, ShellModel};
 use faer::{Mat, Side};
+use nalgebra::Vector3;
 
 fn steel() -> ShellSection {
     ShellSection::new(
@@ -51,7 +52,7 @@ fn warped_quad() -> ElementGeometry {
     ];
     for (d, t) in g.director.iter_mut().zip(tilt) {
         let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-        *d = [t[0] / l, t[1] / l, t[2] / l];
+        *d = Vector3::new(t[0] / l, t[1] / l, t[2] / l);
     }
     g
 }

@@ -4,8 +4,9 @@
 
 use std::f64::consts::PI;
 
+use nalgebra::Vector3;
+
 use super::Cyclic;
-use crate::shell::dot;
 
 impl Cyclic {
     /// Number of harmonics, N/2 + 1 (h = 0 … ⌊N/2⌋).
@@ -87,18 +88,17 @@ impl Cyclic {
         type C3 = [(f64, f64); 3];
         let ns = self.slots;
         let n = self.sectors as i64;
+        let e = Vector3::from(e);
         let a = self.axis.axis;
         let trial = if a[0].abs() < 0.9 {
-            [1.0, 0.0, 0.0]
+            Vector3::x()
         } else {
-            [0.0, 1.0, 0.0]
+            Vector3::y()
         };
-        let p = crate::shell::cross(a, trial);
-        let pl = dot(p, p).sqrt();
-        let p = p.map(|v| v / pl);
-        let q = crate::shell::cross(a, p);
-        let alpha = dot(e, a);
-        let (beta, gamma) = (dot(e, p), dot(e, q));
+        let p = a.cross(&trial).normalize();
+        let q = a.cross(&p);
+        let alpha = e.dot(&a);
+        let (beta, gamma) = (e.dot(&p), e.dot(&q));
         // w = (β − iγ)(p + iq)
         let w: C3 = [0, 1, 2].map(|i| (beta * p[i] + gamma * q[i], beta * q[i] - gamma * p[i]));
         let wbar: C3 = w.map(|(re, im)| (re, -im));
@@ -184,7 +184,7 @@ impl Cyclic {
                 } else {
                     z[s0 + i] * cs - z[ns + s0 + i] * sn
                 };
-                r[c][i] * l
+                r[(c, i)] * l
             })
             .sum()
     }
@@ -218,7 +218,7 @@ impl Cyclic {
             .collect();
         for s0 in (0..ns).step_by(3) {
             for (k, &(cs, sn)) in trig.iter().enumerate() {
-                let l = [0, 1, 2].map(|j| {
+                let l = Vector3::from_fn(|j, _| {
                     scale
                         * if real {
                             phi[s0 + j] * cs
@@ -226,10 +226,9 @@ impl Cyclic {
                             phi[s0 + j] * cs - phi[ns + s0 + j] * sn
                         }
                 });
-                let r = &self.rot[k];
+                let g = self.rot[k] * l;
                 for i in 0..3 {
-                    out[self.dof_of[(s0 + i) * n + k]] +=
-                        r[i][0] * l[0] + r[i][1] * l[1] + r[i][2] * l[2];
+                    out[self.dof_of[(s0 + i) * n + k]] += g[i];
                 }
             }
         }

@@ -6,24 +6,31 @@ use std::collections::HashMap;
 use std::f64::consts::PI;
 
 use faer::sparse::SparseColMatRef;
+use nalgebra::{Matrix3, Vector3};
 
 use super::blocks::{BlockPattern, Term};
 use super::{Cyclic, NotCyclic};
 use crate::classify::{Cylinder, Frame};
 use crate::eigen::csc_matvec_into;
 use crate::rng::SplitMix;
-use crate::shell::{dot, sub};
 use crate::Dof;
 
-fn rotation(axis: [f64; 3], phi: f64) -> [[f64; 3]; 3] {
+/// The rotation by `phi` about the unit `axis` (Rodrigues).
+fn rotation(axis: Vector3<f64>, phi: f64) -> Matrix3<f64> {
     let (s, c) = phi.sin_cos();
-    let [x, y, z] = axis;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
     let t = 1.0 - c;
-    [
-        [c + t * x * x, t * x * y - s * z, t * x * z + s * y],
-        [t * x * y + s * z, c + t * y * y, t * y * z - s * x],
-        [t * x * z - s * y, t * y * z + s * x, c + t * z * z],
-    ]
+    Matrix3::new(
+        c + t * x * x,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        c + t * y * y,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        c + t * z * z,
+    )
 }
 
 /// Largest relative difference, over the orbits of an `nsec`-fold
@@ -98,9 +105,9 @@ impl Cyclic {
         let mut cyl: Vec<(f64, f64, f64, usize)> = Vec::with_capacity(points.len());
         let mut size: f64 = 0.0;
         for (p, &n) in points.iter().zip(&node_list) {
-            let rel = sub(*p, o);
-            let z = dot(rel, a);
-            let (x, y) = (dot(rel, e1), dot(rel, e2));
+            let rel = Vector3::from(*p) - o;
+            let z = rel.dot(&a);
+            let (x, y) = (rel.dot(&e1), rel.dot(&e2));
             let r = x.hypot(y);
             size = size.max(z.abs()).max(r);
             cyl.push((z, r, y.atan2(x).rem_euclid(2.0 * PI), n));
@@ -194,8 +201,8 @@ impl Cyclic {
         rings: &[Vec<(f64, f64, f64, usize)>],
         node_dofs: &HashMap<usize, [usize; 6]>,
         nsec: usize,
-        o: [f64; 3],
-        a: [f64; 3],
+        o: Vector3<f64>,
+        a: Vector3<f64>,
     ) -> Result<Self, NotCyclic> {
         // Orbits: in a ring of c = p·N nodes, orbit t holds nodes t + p·k.
         let mut dof_of = Vec::new();
@@ -211,7 +218,7 @@ impl Cyclic {
                 }
             }
         }
-        let rot: Vec<[[f64; 3]; 3]> = (0..nsec)
+        let rot: Vec<Matrix3<f64>> = (0..nsec)
             .map(|kk| rotation(a, 2.0 * PI * kk as f64 / nsec as f64))
             .collect();
         let mut cyc = Cyclic {
@@ -284,7 +291,7 @@ impl Cyclic {
                 let c2 = (s2 % 6) as usize;
                 let base = s2 - c2 as u32 + 3 * (c2 as u32 / 3);
                 let r = &self.rot[k2 as usize];
-                for (cp, &f) in r[c2 % 3].iter().enumerate() {
+                for (cp, &f) in r.row(c2 % 3).iter().enumerate() {
                     if f != 0.0 {
                         *acc.entry((s as u32, base + cp as u32, k2)).or_insert(0.0) += v * f;
                     }
@@ -308,9 +315,10 @@ impl Cyclic {
         for s0 in (0..self.slots).step_by(3) {
             for k in 0..n {
                 let r = &self.rot[k];
-                let g = [0, 1, 2].map(|j| x[self.dof_of[(s0 + j) * n + k]]);
+                let g = Vector3::from_fn(|j, _| x[self.dof_of[(s0 + j) * n + k]]);
+                let l = r.tr_mul(&g);
                 for i in 0..3 {
-                    out[(s0 + i) * n + k] = r[0][i] * g[0] + r[1][i] * g[1] + r[2][i] * g[2];
+                    out[(s0 + i) * n + k] = l[i];
                 }
             }
         }
@@ -323,10 +331,10 @@ impl Cyclic {
         for s0 in (0..self.slots).step_by(3) {
             for k in 0..n {
                 let r = &self.rot[k];
-                let l = [0, 1, 2].map(|j| loc[(s0 + j) * n + k]);
+                let l = Vector3::from_fn(|j, _| loc[(s0 + j) * n + k]);
+                let g = r * l;
                 for i in 0..3 {
-                    out[self.dof_of[(s0 + i) * n + k]] =
-                        r[i][0] * l[0] + r[i][1] * l[1] + r[i][2] * l[2];
+                    out[self.dof_of[(s0 + i) * n + k]] = g[i];
                 }
             }
         }

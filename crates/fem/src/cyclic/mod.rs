@@ -34,6 +34,8 @@
 
 use std::time::Duration;
 
+use nalgebra::Matrix3;
+
 use crate::classify::Cylinder;
 use crate::eigen::{EigenError, Modes};
 
@@ -85,8 +87,8 @@ pub struct Cyclic {
     slots: usize,
     /// System DOF of (slot, sector): `dof_of[slot · N + k]`.
     dof_of: Vec<usize>,
-    /// Rotation of sector k (3 × 3, row-major).
-    rot: Vec<[[f64; 3]; 3]>,
+    /// Rotation of sector k.
+    rot: Vec<Matrix3<f64>>,
     k_terms: Vec<Term>,
     m_terms: Vec<Term>,
     /// Sparsity of the harmonic blocks, `[real, complex]`, of K and M.

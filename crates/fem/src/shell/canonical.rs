@@ -2,6 +2,8 @@
 //! benchmarks of the obstacle course, parameterised by mesh size, element
 //! kind, director choice and drilling factor.
 
+use nalgebra::Vector3;
+
 use crate::constraints::Constraints;
 use crate::static_solve::solve_spd;
 use crate::{
@@ -130,7 +132,7 @@ pub fn scordelis_lo(
         let nn = el.kind.node_count();
         let fe = &mut fe[..6 * nn];
         fe.fill(0.0);
-        super::surface_load_into(el.kind, asm.geometry(e), [0.0, 0.0, -90.0], fe)?;
+        super::surface_load_into(el.kind, asm.geometry(e), Vector3::new(0.0, 0.0, -90.0), fe)?;
         for a in 0..nn {
             for d in 0..6 {
                 f[6 * el.nodes[a] + d] += fe[6 * a + d];

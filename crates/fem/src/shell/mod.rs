@@ -32,6 +32,8 @@ pub mod mitc3;
 pub mod mitc4;
 pub mod mitc9;
 
+use nalgebra::{Matrix3, Vector3};
+
 use crate::error::FemError;
 use crate::{ElementKind, Material};
 
@@ -108,8 +110,8 @@ pub const MAX_NODES: usize = 9;
 /// first `n` entries are used: 4 for MITC4, 9 for MITC9, 3 for MITC3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ElementGeometry {
-    pub x: [[f64; 3]; MAX_NODES],
-    pub director: [[f64; 3]; MAX_NODES],
+    pub x: [Vector3<f64>; MAX_NODES],
+    pub director: [Vector3<f64>; MAX_NODES],
 }
 
 impl ElementGeometry {
@@ -117,10 +119,12 @@ impl ElementGeometry {
     /// `(x_2 − x_0) × (x_3 − x_1)` (quad) or `(x_1 − x_0) × (x_2 − x_0)` (tri).
     pub fn flat(x: &[[f64; 3]], n: usize) -> Self {
         let mut g = Self {
-            x: [[0.0; 3]; MAX_NODES],
-            director: [[0.0; 3]; MAX_NODES],
+            x: [Vector3::zeros(); MAX_NODES],
+            director: [Vector3::zeros(); MAX_NODES],
         };
-        g.x[..n].copy_from_slice(&x[..n]);
+        for (gx, p) in g.x.iter_mut().zip(&x[..n]) {
+            *gx = Vector3::from(*p);
+        }
         let normal = element_normal(&g.x, n);
         for d in g.director.iter_mut().take(n) {
             *d = normal;
@@ -132,8 +136,8 @@ impl ElementGeometry {
     /// the first `n` nodes. For the 9-node element this is the normal of the
     /// curved (biquadratic) surface; for the linear elements it is the
     /// flat-element normal at every node. Zero vectors where degenerate.
-    pub fn node_normals(&self, n: usize) -> [[f64; 3]; MAX_NODES] {
-        let mut out = [[0.0; 3]; MAX_NODES];
+    pub fn node_normals(&self, n: usize) -> [Vector3<f64>; MAX_NODES] {
+        let mut out = [Vector3::zeros(); MAX_NODES];
         if n != 9 {
             let normal = element_normal(&self.x, n);
             for o in out.iter_mut().take(n) {
@@ -144,10 +148,10 @@ impl ElementGeometry {
         for (k, o) in out.iter_mut().enumerate().take(n) {
             let (r, s) = mitc9::NODE_RS[k];
             let g = base_vectors(self, &Shape::quad9(r, s), 0.0, 0.0);
-            let c = cross(g[0], g[1]);
-            let l = norm(c);
+            let c = g[0].cross(&g[1]);
+            let l = c.norm();
             if l > 0.0 {
-                *o = scale(c, 1.0 / l);
+                *o = c * (1.0 / l);
             }
         }
         out
@@ -157,17 +161,17 @@ impl ElementGeometry {
 /// Unit normal of the element's mean plane (zero vector if degenerate):
 /// from the corner diagonals of a quadrilateral (4 or 9 nodes; the corners
 /// come first), from two edges of a triangle.
-pub fn element_normal(x: &[[f64; 3]; MAX_NODES], n: usize) -> [f64; 3] {
+pub fn element_normal(x: &[Vector3<f64>; MAX_NODES], n: usize) -> Vector3<f64> {
     let c = if n == 4 || n == 9 {
-        cross(sub(x[2], x[0]), sub(x[3], x[1]))
+        (x[2] - x[0]).cross(&(x[3] - x[1]))
     } else {
-        cross(sub(x[1], x[0]), sub(x[2], x[0]))
+        (x[1] - x[0]).cross(&(x[2] - x[0]))
     };
-    let l = norm(c);
+    let l = c.norm();
     if l > 0.0 {
-        scale(c, 1.0 / l)
+        c * (1.0 / l)
     } else {
-        [0.0; 3]
+        Vector3::zeros()
     }
 }
 
@@ -233,19 +237,18 @@ impl Shape {
 /// covariant base vectors there.
 pub(crate) struct CovariantPoint<const D: usize> {
     pub rows: [[f64; D]; 5],
-    pub g: [[f64; 3]; 3],
+    pub g: [Vector3<f64>; 3],
 }
 
 /// Base vectors `g_r, g_s, g_z` at (shape, z).
-pub(crate) fn base_vectors(geo: &ElementGeometry, sh: &Shape, a: f64, z: f64) -> [[f64; 3]; 3] {
-    let mut g = [[0.0; 3]; 3];
+pub(crate) fn base_vectors(geo: &ElementGeometry, sh: &Shape, a: f64, z: f64) -> [Vector3<f64>; 3] {
+    let mut g = [Vector3::zeros(); 3];
+    let za = z * a;
     for k in 0..sh.n {
-        for i in 0..3 {
-            let xk = geo.x[k][i] + z * a * geo.director[k][i];
-            g[0][i] += sh.hr[k] * xk;
-            g[1][i] += sh.hs[k] * xk;
-            g[2][i] += sh.h[k] * a * geo.director[k][i];
-        }
+        let xk = geo.x[k] + geo.director[k] * za;
+        g[0] += xk * sh.hr[k];
+        g[1] += xk * sh.hs[k];
+        g[2] += geo.director[k] * (sh.h[k] * a);
     }
     g
 }
@@ -265,7 +268,7 @@ pub(crate) fn covariant_point<const D: usize>(
         let (h, hr, hs) = (sh.h[k], sh.hr[k], sh.hs[k]);
         // u_,r = Σ hr (u + z a θ×V); u_,s likewise; u_,z = Σ h a θ×V.
         // g·(θ×V) = θ·(V×g).
-        let vg = [cross(v, g[0]), cross(v, g[1]), cross(v, g[2])];
+        let vg = [v.cross(&g[0]), v.cross(&g[1]), v.cross(&g[2])];
         let t = 6 * k;
         for i in 0..3 {
             // e_rr = g_r·u_,r
@@ -293,11 +296,11 @@ pub(crate) fn covariant_point<const D: usize>(
 pub(crate) fn add_material_point<const D: usize>(
     k: &mut [f64],
     cov: &[[f64; D]; 5],
-    g: &[[f64; 3]; 3],
+    g: &[Vector3<f64>; 3],
     section: &ShellSection,
     w: f64,
 ) -> Result<(), FemError> {
-    let det = dot(g[0], cross(g[1], g[2]));
+    let det = g[0].dot(&g[1].cross(&g[2]));
     if det.is_nan() || det <= 0.0 {
         return Err(FemError::DegenerateGeometry {
             reason: format!("Jacobian determinant {det:e} is not positive"),
@@ -306,31 +309,26 @@ pub(crate) fn add_material_point<const D: usize>(
     // Contravariant base vectors g^i (rows of J^-1).
     let inv = 1.0 / det;
     let gc = [
-        scale(cross(g[1], g[2]), inv),
-        scale(cross(g[2], g[0]), inv),
-        scale(cross(g[0], g[1]), inv),
+        g[1].cross(&g[2]) * inv,
+        g[2].cross(&g[0]) * inv,
+        g[0].cross(&g[1]) * inv,
     ];
     // Local Cartesian frame: e3 along the director g_z, e1 along g_r.
     let e3 = unit(g[2]);
-    let e1 = unit(sub(g[0], scale(e3, dot(g[0], e3))));
-    let e2 = cross(e3, e1);
+    let e1 = unit(g[0] - e3 * g[0].dot(&e3));
+    let e2 = e3.cross(&e1);
     let e = [e1, e2, e3];
-    let mut c = [[0.0; 3]; 3]; // c[i][a] = g^i · e_a
-    for i in 0..3 {
-        for a in 0..3 {
-            c[i][a] = dot(gc[i], e[a]);
-        }
-    }
-    // Local engineering strains [ε11, ε22, γ12, γ13, γ23] = Q · E.
+    let c = Matrix3::from_fn(|i, a| gc[i].dot(&e[a])); // c(i, a) = g^i · e_a
+                                                       // Local engineering strains [ε11, ε22, γ12, γ13, γ23] = Q · E.
     const PAIRS: [(usize, usize); 5] = [(0, 0), (1, 1), (0, 1), (0, 2), (1, 2)];
     let mut q = [[0.0; 5]; 5];
     for (row, &(p, r)) in PAIRS.iter().enumerate() {
         let f = if p == r { 1.0 } else { 2.0 };
-        q[row][0] = f * c[0][p] * c[0][r];
-        q[row][1] = f * c[1][p] * c[1][r];
-        q[row][2] = f * 0.5 * (c[0][p] * c[1][r] + c[1][p] * c[0][r]);
-        q[row][3] = f * 0.5 * (c[0][p] * c[2][r] + c[2][p] * c[0][r]);
-        q[row][4] = f * 0.5 * (c[1][p] * c[2][r] + c[2][p] * c[1][r]);
+        q[row][0] = f * c[(0, p)] * c[(0, r)];
+        q[row][1] = f * c[(1, p)] * c[(1, r)];
+        q[row][2] = f * 0.5 * (c[(0, p)] * c[(1, r)] + c[(1, p)] * c[(0, r)]);
+        q[row][3] = f * 0.5 * (c[(0, p)] * c[(2, r)] + c[(2, p)] * c[(0, r)]);
+        q[row][4] = f * 0.5 * (c[(1, p)] * c[(2, r)] + c[(2, p)] * c[(1, r)]);
     }
     let ndof = D;
     let mut b = [[0.0; D]; 5];
@@ -384,19 +382,19 @@ pub(crate) fn add_drilling_point(
 ) -> Result<(), FemError> {
     let ndof = 6 * sh.n;
     let g = base_vectors(geo, sh, 0.0, 0.0);
-    let an = cross(g[0], g[1]);
-    let area = norm(an);
+    let an = g[0].cross(&g[1]);
+    let area = an.norm();
     if area.is_nan() || area <= 0.0 {
         return Err(FemError::DegenerateGeometry {
             reason: "zero mid-surface area element".into(),
         });
     }
-    let n = scale(an, 1.0 / area);
-    let a1 = scale(cross(g[1], n), 1.0 / area);
-    let a2 = scale(cross(n, g[0]), 1.0 / area);
+    let n = an * (1.0 / area);
+    let a1 = g[1].cross(&n) * (1.0 / area);
+    let a2 = n.cross(&g[0]) * (1.0 / area);
     // ω = ½ [u_,r·(n×a¹) + u_,s·(n×a²)]
-    let c1 = cross(n, a1);
-    let c2 = cross(n, a2);
+    let c1 = n.cross(&a1);
+    let c2 = n.cross(&a2);
     let mut d = [0.0; 6 * MAX_NODES];
     for kn in 0..sh.n {
         for i in 0..3 {
@@ -428,7 +426,7 @@ pub(crate) fn add_mass_point(
 ) -> Result<(), FemError> {
     let ndof = 6 * sh.n;
     let g = base_vectors(geo, sh, 0.0, 0.0);
-    let area = norm(cross(g[0], g[1]));
+    let area = g[0].cross(&g[1]).norm();
     if area.is_nan() || area <= 0.0 {
         return Err(FemError::DegenerateGeometry {
             reason: "zero mid-surface area element".into(),
@@ -456,7 +454,7 @@ pub(crate) fn add_mass_point(
 pub fn surface_load_into(
     kind: ElementKind,
     geo: &ElementGeometry,
-    q: [f64; 3],
+    q: Vector3<f64>,
     f: &mut [f64],
 ) -> Result<(), FemError> {
     let points = plane_rule(kind);
@@ -469,7 +467,7 @@ pub fn surface_load_into(
     }
     for (sh, w) in &points {
         let g = base_vectors(geo, sh, 0.0, 0.0);
-        let da = w * norm(cross(g[0], g[1]));
+        let da = w * g[0].cross(&g[1]).norm();
         for k in 0..n {
             for c in 0..3 {
                 f[6 * k + c] += sh.h[k] * q[c] * da;
@@ -556,31 +554,10 @@ pub(crate) fn mirror_upper(k: &mut [f64], ndof: usize) {
     }
 }
 
+/// `a / |a|` as `a · (1 / |a|)`: one division, and the rounding the
+/// element kernels were verified with (nalgebra's `normalize` divides each
+/// component, which rounds differently in the last bit).
 #[inline]
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline]
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-#[inline]
-pub(crate) fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-#[inline]
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
-#[inline]
-pub(crate) fn unit(a: [f64; 3]) -> [f64; 3] {
-    scale(a, 1.0 / norm(a))
+pub(crate) fn unit(a: Vector3<f64>) -> Vector3<f64> {
+    a * (1.0 / a.norm())
 }

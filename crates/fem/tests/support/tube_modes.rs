@@ -6,6 +6,7 @@
 
 #![allow(dead_code)]
 
+use nalgebra::Vector3;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -115,8 +116,8 @@ pub fn clamped_modes(name: &str, fmax: f64) -> Result<TubeModes, String> {
         }
     }
     let cyl = Cylinder {
-        origin: [0.0; 3],
-        axis: [1.0, 0.0, 0.0],
+        origin: Vector3::zeros(),
+        axis: Vector3::x(),
     };
     let classes = classify_all(&model.mesh.nodes, &cyl, &freqs, shapes.as_ref(), 1e-3)
         .map_err(|e| e.to_string())?;
