@@ -210,8 +210,9 @@ impl Cyclic {
         for ring in rings {
             let p = ring.len() / nsec;
             for t in 0..p {
-                let orbit: Vec<&[usize; 6]> =
-                    (0..nsec).map(|kk| &node_dofs[&ring[t + p * kk].3]).collect();
+                let orbit: Vec<&[usize; 6]> = (0..nsec)
+                    .map(|kk| &node_dofs[&ring[t + p * kk].3])
+                    .collect();
                 for c in 0..6 {
                     dof_of.extend(orbit.iter().map(|dofs| dofs[c]));
                     slots += 1;
