@@ -1,8 +1,10 @@
 //! Writes the committed tube meshes to `meshes/` (or the folder given as the
 //! first argument): the three driveshaft tubes of seed 001 at the standard
 //! density, and a coarser and a finer front tube for convergence studies.
-//! Geometry: driveline-data.md sec. 1 (R from Ixx, L from the mass); the
-//! density argument is in crates/fem/DESIGN-io.md.
+//! Geometry: Gnanakumarr et al. 2005, Table 1 (R from Ixx, L from the
+//! mass, for t = 1.65 mm steel); the density argument (converged to
+//! 0.16 % below 12 kHz) is in crates/fem/DESIGN.md and
+//! tests/tube_convergence.rs.
 //!
 //! Run: `cargo run -p clonk-fem --example gen_meshes`
 

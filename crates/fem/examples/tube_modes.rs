@@ -1,11 +1,11 @@
 //! Torsional, bending and lowest breathing (n ≥ 2 shell) frequencies of the
 //! three driveshaft tubes of seed 001 next to the paper's values.
 //!
-//! Model as in seed 001 sec. 3.1: four-node shells (MITC4) of 1.65 mm,
-//! steel, clamped–clamped by RBE2 ties of each end ring to a master node at
-//! the ring centre, the masters clamped; the committed standard meshes
-//! (96 around × 4 mm). Geometry from driveline-data.md (R from Ixx, L from
-//! the mass). Paper (sec. 4): torsional 2671 / 3644 / 2724 Hz; breathing
+//! Model as in Gnanakumarr et al. 2005 (seed 001), sec. 3.1: shells of
+//! 1.65 mm steel, clamped–clamped by RBE2 ties of each end ring to a master
+//! node at the ring centre, the masters clamped; the committed standard
+//! MITC9 meshes (40 around). Geometry from the paper's Table 1 (R from Ixx,
+//! L from the mass, for t = 1.65 mm steel). Paper (sec. 4): torsional 2671 / 3644 / 2724 Hz; breathing
 //! modes seen in the spectra 2304, 2354, 2667 Hz (front), 2082, 2994 Hz
 //! (middle), 2347, 3311 Hz (rear). Nothing is tuned to match.
 //!

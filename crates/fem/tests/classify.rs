@@ -16,7 +16,7 @@ use clonk_fem::mesh::tube::{generate, TubeSpec};
 use faer::Mat;
 use nalgebra::Vector3;
 
-const R: f64 = 0.03862; // m, front tube (driveline-data.md)
+const R: f64 = 0.03862; // m, front tube (Gnanakumarr et al. 2005, Table 1)
 const L: f64 = 0.589; // m
 
 fn mesh() -> clonk_fem::Mesh {

@@ -28,7 +28,7 @@
 //! (Rayleigh): ω² = D n²(n² − 1)² / (ρh R⁴ (n² + 1)).
 //!
 //! The FE model: the front driveshaft tube of seed 001 (R = 38.62 mm,
-//! L = 589 mm, h = 1.65 mm, steel; driveline-data.md) meshed with MITC4,
+//! L = 589 mm, h = 1.65 mm, steel; Gnanakumarr et al. 2005, Table 1) meshed with MITC4,
 //! 64 around × 40 along; end rings fixed in u_y, u_z (radial and
 //! tangential, the tube axis is x) and r_x (rotation about the axis, zero
 //! for v = w = 0 along the edge), u_x left free (one rigid axial mode at

@@ -248,7 +248,7 @@ fn unknown_extension_is_refused() {
 
 #[test]
 fn tube_generator_geometry_and_groups() {
-    // R = 38.62 mm, L = 589 mm (front tube, driveline-data.md sec. 1);
+    // R = 38.62 mm, L = 589 mm (front tube, Gnanakumarr et al. 2005, Table 1);
     // 24 around, 10 along → 24·11 nodes, 240 quads, 2 rings of 24.
     let spec = tube::TubeSpec::new(0.03862, 0.589, 24, 10);
     let m = tube::generate(&spec).unwrap();
@@ -383,7 +383,8 @@ fn gmsh_quadratic_tube_round_trip() {
 
 #[test]
 fn committed_tube_meshes_match_the_data_sheet() {
-    // Reference: driveline-data.md sec. 1 (front R = 38.62 mm, L = 589 mm;
+    // Reference: Gnanakumarr et al. 2005, Table 1, R from Ixx and L from
+    // the mass (front R = 38.62 mm, L = 589 mm;
     // middle 36.72 / 432; rear 36.80 / 574) and the densities of
     // examples/gen_meshes.rs (40 MITC9 around, 589/61 mm axial elements →
     // 61, 45, 59 along; 80 nodes per ring, 2·along + 1 rings). Every node

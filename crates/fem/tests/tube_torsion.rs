@@ -1,6 +1,9 @@
-//! Torsion of the front driveshaft tube (seed 001, sec. 3.1; geometry from
-//! /work/shared/reference/driveline-data.md: R = 38.62 mm, L = 589 mm,
-//! t = 1.65 mm, steel E = 210 GPa, ν = 0.3, ρ = 7850 kg/m³).
+//! Torsion of the front driveshaft tube of Gnanakumarr et al. 2005,
+//! "Impact-induced vibration in vehicular driveline systems", Proc. IMechE
+//! Part K 219 (sec. 3.1: 1.65 mm steel walls). Geometry from its Table 1
+//! (front tube m = 1.85 kg, Ixx = 2.76e-3 kg m²): with t = 1.65 mm and
+//! ρ = 7850 kg/m³, Ixx = m (2R² + t²/2) / 2 gives R = 38.62 mm and
+//! m = 2π R t L ρ gives L = 589 mm; steel E = 210 GPa, ν = 0.3.
 //!
 //! References (analytic, thin-walled circular tube):
 //! - First torsional mode of a clamped–clamped tube: the section rotates

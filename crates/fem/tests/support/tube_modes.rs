@@ -21,7 +21,8 @@ use faer::Mat;
 
 /// Wall thickness of the three tubes (seed 001 sec. 3.1).
 pub const THICKNESS: f64 = 1.65e-3;
-/// Steel as in driveline-data.md.
+/// Steel, E = 210 GPa, ν = 0.3, ρ = 7850 kg/m³ (the values the tube
+/// geometry is derived with from Gnanakumarr et al. 2005, Table 1).
 pub const STEEL: Material = Material {
     e: 210e9,
     nu: 0.3,
