@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use clonk_fem::eigen::Want;
-use clonk_fem::modal::{analyse_with, ModalResult};
+use clonk_fem::modal::{analyse_with, ModalOptions, ModalResult};
 use clonk_h5::{prepare_output_dir, write_atomic};
 use clonk_model::units::Dim;
 use clonk_sim::component::shell_model;
@@ -90,7 +90,11 @@ pub fn run(a: &ModesArgs<'_>) -> anyhow::Result<Outcome> {
             Want::First(n) => format!("the first {n} modes"),
         }
     );
-    let res = match analyse_with(&sc.model, &sc.masters, &sc.clamp, want, true, a.cyclic) {
+    let opts = ModalOptions {
+        cyclic: a.cyclic,
+        ..ModalOptions::default()
+    };
+    let res = match analyse_with(&sc.model, &sc.masters, &sc.clamp, want, &opts) {
         Ok(r) => r,
         Err(e) => {
             eprintln!(

@@ -169,60 +169,54 @@ pub struct ModalResult {
     pub harmonic: Option<Vec<usize>>,
 }
 
-/// Fit a cylinder axis to the nodes: the centroid and the direction of
-/// largest spread (the tube axis of a tube longer than its diameter).
-/// Returns `None` for fewer than three nodes.
+/// Fit a cylinder axis to the nodes: [`Cylinder::fit`] (kept here for the
+/// callers that found it with the modal pipeline).
 pub fn principal_axis(nodes: &[[f64; 3]]) -> Option<Cylinder> {
-    if nodes.len() < 3 {
-        return None;
-    }
-    let n = nodes.len() as f64;
-    let mut c = [0.0; 3];
-    for p in nodes {
-        for i in 0..3 {
-            c[i] += p[i] / n;
+    Cylinder::fit(nodes)
+}
+
+/// How [`analyse_with`] runs; the default classifies the modes and uses
+/// the harmonic solver whenever the system is rotationally periodic.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModalOptions {
+    /// Classify the modes on the cylinder fitted to the shell's nodes
+    /// (degenerate pairs within [`PAIR_TOL`] relative).
+    pub classify: bool,
+    /// Solve a rotationally periodic system harmonic by harmonic
+    /// ([`crate::cyclic`], when the reduced K and M pass its check) instead
+    /// of as one sparse problem.
+    pub cyclic: bool,
+}
+
+impl Default for ModalOptions {
+    fn default() -> Self {
+        Self {
+            classify: true,
+            cyclic: true,
         }
     }
-    let cov = Mat::<f64>::from_fn(3, 3, |i, j| {
-        nodes
-            .iter()
-            .map(|p| (p[i] - c[i]) * (p[j] - c[j]))
-            .sum::<f64>()
-            / n
-    });
-    let eig = cov.self_adjoint_eigen(faer::Side::Lower).ok()?;
-    // Eigenvalues ascending: the last vector is the largest spread.
-    let v = eig.U().col(2);
-    Some(Cylinder {
-        origin: c,
-        axis: [v[0], v[1], v[2]],
-    })
 }
 
 /// Modal analysis of a tied mesh: assemble, apply RBE2 ties and the clamps
 /// of the named interfaces, solve for the modes `want` asks for, expand to
-/// all nodes and, when `classify` is set, classify them on the fitted
-/// cylinder (degenerate pairs within `pair_tol` relative).
+/// all nodes and classify them ([`ModalOptions::default`]).
 pub fn analyse(
     model: &ShellModel,
     masters: &[(String, usize)],
     clamp: &[String],
     want: Want,
-    classify: bool,
 ) -> Result<ModalResult, ModalError> {
-    analyse_with(model, masters, clamp, want, classify, true)
+    analyse_with(model, masters, clamp, want, &ModalOptions::default())
 }
 
-/// [`analyse`], choosing whether a rotationally periodic system is solved
-/// harmonic by harmonic ([`crate::cyclic`], when `cyclic` is set and the
-/// reduced K and M pass its check) or as one sparse problem.
+/// [`analyse`] with the classification and the harmonic solver chosen by
+/// `opts`.
 pub fn analyse_with(
     model: &ShellModel,
     masters: &[(String, usize)],
     clamp: &[String],
     want: Want,
-    classify: bool,
-    cyclic: bool,
+    opts: &ModalOptions,
 ) -> Result<ModalResult, ModalError> {
     let fem = |stage: &'static str| move |source: FemError| ModalError::Fem { stage, source };
     let mut timings = Timings::default();
@@ -248,7 +242,7 @@ pub fn analyse_with(
     timings.reduction = t0.elapsed().as_secs_f64();
 
     let t0 = Instant::now();
-    let (sym, cyclic_fallback) = if cyclic {
+    let (sym, cyclic_fallback) = if opts.cyclic {
         match crate::cyclic::Cyclic::detect(kr.as_ref(), mr.as_ref(), red.dofs(), &model.mesh.nodes)
         {
             Ok(c) => (Some(c), None),
@@ -286,7 +280,7 @@ pub fn analyse_with(
         }
     }
     let frequencies_hz = modes.frequencies_hz();
-    let (classes, cylinder) = if classify {
+    let (classes, cylinder) = if opts.classify {
         // Fit the axis to the shell's own nodes, not to the masters.
         let master_set: std::collections::BTreeSet<usize> = masters.iter().map(|m| m.1).collect();
         let shell_nodes: Vec<[f64; 3]> = model

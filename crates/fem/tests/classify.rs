@@ -14,8 +14,9 @@ use clonk_fem::classify::Cylinder;
 use clonk_fem::classify::{classify, classify_all, ModeKind};
 use clonk_fem::mesh::tube::{generate, TubeSpec};
 use faer::Mat;
+use nalgebra::Vector3;
 
-const R: f64 = 0.03862; // m, front tube (driveline-data.md)
+const R: f64 = 0.03862; // m, front tube (Gnanakumarr et al. 2005, Table 1)
 const L: f64 = 0.589; // m
 
 fn mesh() -> clonk_fem::Mesh {
@@ -28,8 +29,8 @@ fn mesh() -> clonk_fem::Mesh {
 
 fn axis() -> Cylinder {
     Cylinder {
-        origin: [0.0, 0.0, 0.0],
-        axis: [1.0, 0.0, 0.0],
+        origin: Vector3::zeros(),
+        axis: Vector3::x(),
     }
 }
 

@@ -28,7 +28,7 @@
 //! (Rayleigh): ω² = D n²(n² − 1)² / (ρh R⁴ (n² + 1)).
 //!
 //! The FE model: the front driveshaft tube of seed 001 (R = 38.62 mm,
-//! L = 589 mm, h = 1.65 mm, steel; driveline-data.md) meshed with MITC4,
+//! L = 589 mm, h = 1.65 mm, steel; Gnanakumarr et al. 2005, Table 1) meshed with MITC4,
 //! 64 around × 40 along; end rings fixed in u_y, u_z (radial and
 //! tangential, the tube axis is x) and r_x (rotation about the axis, zero
 //! for v = w = 0 along the edge), u_x left free (one rigid axial mode at
@@ -43,6 +43,7 @@ use clonk_fem::eigen::{solve, EigenOptions, Want};
 use clonk_fem::mesh::tube::{generate, TubeSpec};
 use clonk_fem::{Assembly, Constraints, Material, Reduction, ShellModel, ShellSection};
 use faer::{Mat, Side};
+use nalgebra::Vector3;
 
 const R: f64 = 0.03862;
 const L: f64 = 0.589;
@@ -177,8 +178,8 @@ fn simply_supported(order: usize, around: usize, along: usize, tol: f64) {
         }
     }
     let cyl = Cylinder {
-        origin: [0.0; 3],
-        axis: [1.0, 0.0, 0.0],
+        origin: Vector3::zeros(),
+        axis: Vector3::x(),
     };
     let classes = classify_all(&model.mesh.nodes, &cyl, &freqs, shapes.as_ref(), 1e-3).unwrap();
     for cm in &classes {

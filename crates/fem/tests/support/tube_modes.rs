@@ -6,6 +6,7 @@
 
 #![allow(dead_code)]
 
+use nalgebra::Vector3;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -20,7 +21,8 @@ use faer::Mat;
 
 /// Wall thickness of the three tubes (seed 001 sec. 3.1).
 pub const THICKNESS: f64 = 1.65e-3;
-/// Steel as in driveline-data.md.
+/// Steel, E = 210 GPa, ν = 0.3, ρ = 7850 kg/m³ (the values the tube
+/// geometry is derived with from Gnanakumarr et al. 2005, Table 1).
 pub const STEEL: Material = Material {
     e: 210e9,
     nu: 0.3,
@@ -115,8 +117,8 @@ pub fn clamped_modes(name: &str, fmax: f64) -> Result<TubeModes, String> {
         }
     }
     let cyl = Cylinder {
-        origin: [0.0; 3],
-        axis: [1.0, 0.0, 0.0],
+        origin: Vector3::zeros(),
+        axis: Vector3::x(),
     };
     let classes = classify_all(&model.mesh.nodes, &cyl, &freqs, shapes.as_ref(), 1e-3)
         .map_err(|e| e.to_string())?;
