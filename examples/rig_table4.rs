@@ -3,13 +3,13 @@
 //! Fig. 15 RSS severity, from ONE `clonk sweep` file, cell by cell against
 //! the paper (`models/targets/rig_table4.toml`).
 //!
-//! The sweep (what `scripts/rig_table4.sh` runs) has the load-case axis
+//! The sweep (what `benches/table4_sweep.sh` runs) has the load-case axis
 //! `case` (run8…run13) and the lash axis `gear_pair.final_drive.backlash`
 //! (degrees of pinion rotation × r3, the reading of models/README.md);
 //! its metrics must include `impacts_single`, `impacts_double`,
 //! `effective_pp_accel` and `pp:S1…S3`, `pp:D1.1…pp:D2.2`.
 //!
-//! Run: `scripts/rig_table4.sh`, or on an existing file
+//! Run: `benches/table4_sweep.sh`, or on an existing file
 //! `cargo run --release --example rig_table4 -- out/table4.h5`.
 
 use clonk_diagnose::impact::{severity_rss, solution_type};

@@ -5,6 +5,8 @@
 #[path = "../support/mod.rs"]
 mod support;
 
+mod gears;
 mod rig_eigen;
 mod rig_table1;
 mod rig_table4;
+mod tubes;

@@ -2,7 +2,7 @@
 //! 58 k DOFs) to the paper's 91 modes: assembly, the partition and the
 //! cyclic check, constraint modes, the fixed-interface eigen solve,
 //! projection and invariants (one `clonk_cms::reduce`). The three tubes
-//! through the command line are timed by `time_three.sh`.
+//! through the command line are timed by `benches/reduce_three.sh`.
 
 use clonk_cms::{add_ring_interface, reduce, ModeSelection, ReduceOptions};
 use clonk_fem::{Material, ShellModel, ShellSection};

@@ -4,12 +4,12 @@
 # with --general the sparse path once for the ratio in the same session.
 # Honours CARGO_TARGET_DIR for where the release binary is.
 #
-#   crates/cms/benches/time_three.sh [--runs N] [--general]
+#   benches/reduce_three.sh [--runs N] [--general]
 #
 # Prints per tube the best wall time of the reduction (from clonk's own
 # "time" line and the whole process), and the sum over the three.
 set -euo pipefail
-cd "$(dirname "$0")/../../.."
+cd "$(dirname "$0")/.."
 runs=3
 general=0
 while [ $# -gt 0 ]; do
@@ -19,7 +19,7 @@ while [ $# -gt 0 ]; do
     *) echo "usage: $0 [--runs N] [--general]" >&2; exit 2 ;;
   esac
 done
-cargo build --release -q -p clonk-cli
+cargo build --release -q --bin clonk
 bin="${CARGO_TARGET_DIR:-target}/release/clonk"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT

@@ -5,12 +5,12 @@
 # models/clunk_rig_case2.toml), timed, then compared cell by cell with the
 # paper by examples/rig_table4.rs.
 #
-# Run from the repository root: scripts/rig_table4.sh [OUT.h5]
+# Run from the repository root: benches/table4_sweep.sh [OUT.h5]
 # RAYON_NUM_THREADS sets the worker count (default: all cores).
 set -eu
 out=${1:-out/table4.h5}
 mkdir -p "$(dirname "$out")"
-cargo build --release -q -p clonk-cli --bin clonk --example rig_table4
+cargo build --release -q --bin clonk --example rig_table4
 target=${CARGO_TARGET_DIR:-target}
 r3=0.0325607
 lash=$(awk -v r3=$r3 'BEGIN { pi = atan2(0, -1); s = "";

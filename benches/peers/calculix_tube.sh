@@ -3,7 +3,7 @@
 # CalculiX (Debian package calculix-ccx; S4 shells for 4-node meshes, S8R
 # for 9-node ones, which ccx expands into C3D8I / C3D20R solids). Prints per-mode frequency differences and the time ratio.
 #
-#   crates/fem/benches/peers/calculix_tube.sh [--mesh meshes/front_tube.msh]
+#   benches/peers/calculix_tube.sh [--mesh meshes/front_tube.msh]
 #       [--fmax 12000] [--count N] [--threads 2] [--general]
 #
 # Without --count, clonk finds all modes below --fmax (Sturm-checked) and
@@ -29,7 +29,7 @@
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
-root=$(cd "$here/../../../.." && pwd)
+root=$(cd "$here/../.." && pwd)
 mesh="$root/meshes/front_tube.msh"
 fmax=12000
 count=""
