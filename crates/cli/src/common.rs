@@ -32,6 +32,14 @@ pub fn build_case(model: &Model, path: &Path, case: Option<&str>) -> Result<Simu
             }
         },
     };
+    // Superelements missing or reduced from other sources are made first.
+    let made = clonk_sim::component::ensure_superelements(model, &mut |name, why| {
+        eprintln!("superelement of component `{name}`: {why}; reducing it now …");
+    });
+    if let Err(e) = made {
+        eprintln!("error: {}: {e}", path.display());
+        return Err(Outcome::BadInput);
+    }
     clonk_sim::build(model, &case).map_err(|e| {
         eprintln!("error: {}: {e}", path.display());
         Outcome::BadInput

@@ -6,9 +6,9 @@
 use std::path::Path;
 use std::time::Instant;
 
-use clonk_cms::{reduce, ModeSelection, ReduceOptions};
+use clonk_cms::ModeSelection;
 use clonk_model::units::Dim;
-use clonk_sim::component::shell_model;
+use clonk_sim::component::{reduce_component, ReduceError};
 
 use crate::units::quantity;
 use crate::Outcome;
@@ -46,36 +46,27 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
             return Ok(Outcome::BadInput);
         }
     };
-    let selection = match (a.count, fmax, comp.modes.count, comp.modes.fmax) {
-        (Some(_), Some(_), _, _) => {
+    let selection = match (a.count, fmax) {
+        (Some(_), Some(_)) => {
             eprintln!("error: give --count or --fmax, not both");
             return Ok(Outcome::BadInput);
         }
-        (Some(n), None, _, _) => ModeSelection::Count(n),
-        (None, Some(f), _, _) => ModeSelection::MaxFrequency(f),
-        // The paper's count wins over the basis limit when the file has both.
-        (None, None, Some(n), _) => ModeSelection::Count(n),
-        (None, None, None, Some(f)) => ModeSelection::MaxFrequency(f),
-        (None, None, None, None) => {
-            eprintln!(
-                "error: {}: component `{}` keeps no modes; give `modes = {{ count = ... }}` or `{{ fmax = ... }}`, or --count/--fmax",
-                a.component.display(),
-                comp.name
-            );
-            return Ok(Outcome::BadInput);
-        }
+        (Some(n), None) => Some(ModeSelection::Count(n)),
+        (None, Some(f)) => Some(ModeSelection::MaxFrequency(f)),
+        (None, None) => None,
     };
-    let sc = match shell_model(&comp) {
-        Ok(s) => s,
-        Err(e) => {
+    let r = match reduce_component(&comp, selection, a.cyclic) {
+        Ok(r) => r,
+        Err(e @ (ReduceError::Component(_) | ReduceError::NoModes { .. })) => {
             eprintln!("error: {e}");
             return Ok(Outcome::BadInput);
         }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(Outcome::Failed);
+        }
     };
-    let mut opts = ReduceOptions::new(&sc.name, sc.masters.clone(), selection);
-    opts.damping = comp.damping;
-    opts.cyclic = a.cyclic;
-    opts.outputs = sc.outputs.iter().map(|(n, i, _)| (n.clone(), *i)).collect();
+    let (sc, se, stats) = (&r.shell, &r.superelement, &r.stats);
     for (n, i, d) in &sc.outputs {
         let x = sc.model.mesh.nodes[*i];
         println!(
@@ -87,14 +78,7 @@ pub fn run(a: &ReduceArgs<'_>) -> anyhow::Result<Outcome> {
             1e3 * d
         );
     }
-    let (se, stats) = match reduce(&sc.model, &opts) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {}: {e}", a.component.display());
-            return Ok(Outcome::Failed);
-        }
-    };
-    if let Err(e) = clonk_cms::io::write(&se, a.out) {
+    if let Err(e) = clonk_cms::io::write(se, a.out) {
         eprintln!("error: {e}");
         return Ok(Outcome::Failed);
     }

@@ -70,6 +70,9 @@ pub fn to_h5(se: &Superelement) -> Result<H5File, clonk_h5::H5Error> {
     f.set_attr(G, "rigid_modes", Attr::I64(s.rigid_modes as i64))?;
     f.set_attr(G, "source_nodes", Attr::I64(se.source.nodes as i64))?;
     f.set_attr(G, "source_dofs", Attr::I64(se.source.dofs as i64))?;
+    if !se.source.hash.is_empty() {
+        f.set_attr(G, "source_hash", Attr::Str(se.source.hash.clone()))?;
+    }
 
     let inv = &se.invariants;
     let eye: Vec<f64> = inv.i6.clone();
@@ -468,6 +471,12 @@ pub fn from_h5(f: &H5File, path: &Path) -> Result<Superelement, CmsError> {
         nu: get("material/nu", &[1])?[0],
         rho: get("material/rho", &[1])?[0],
         thickness: get("material/thickness", &[1])?[0],
+        // Optional: files reduced without knowing their sources have none.
+        hash: f
+            .attr(G, "source_hash")
+            .ok()
+            .and_then(|a| a.as_str().map(str::to_string))
+            .unwrap_or_default(),
     };
     Ok(Superelement {
         name: sattr("name")?,

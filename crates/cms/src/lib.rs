@@ -139,6 +139,11 @@ pub struct Source {
     pub nu: f64,
     pub rho: f64,
     pub thickness: f64,
+    /// Fingerprint of what the superelement was reduced from (mesh,
+    /// component file, settings), set by whoever knows those files; empty
+    /// when unknown. A file whose fingerprint differs from its sources' is
+    /// stale.
+    pub hash: String,
 }
 
 /// A reduced flexible component, ready for a floating-frame body.

@@ -434,6 +434,7 @@ fn superelement(
             nu: section.material.nu,
             rho: section.material.rho,
             thickness: section.thickness,
+            hash: String::new(),
         },
     }
 }
