@@ -309,9 +309,11 @@ pub fn ensure_superelement(
             Ok(se) if Some(&se.source.hash) != want.as_ref() => {
                 Some("the mesh or the component file changed since it was reduced".into())
             }
-            Ok(se) if c.modes.count.is_some_and(|n| n != se.modes()) => {
-                Some(format!("it has {} modes, the component keeps {:?}", se.modes(), c.modes.count))
-            }
+            Ok(se) if c.modes.count.is_some_and(|n| n != se.modes()) => Some(format!(
+                "it has {} modes, the component keeps {:?}",
+                se.modes(),
+                c.modes.count
+            )),
             Ok(_) => None,
         }
     };

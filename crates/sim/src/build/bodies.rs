@@ -120,7 +120,9 @@ pub fn load_superelement(
         )));
     }
     let se = clonk_cms::io::read(path).map_err(|e| err(e.to_string()))?;
-    if !se.source.hash.is_empty() && Some(&se.source.hash) != crate::component::fingerprint(comp).as_ref() {
+    if !se.source.hash.is_empty()
+        && Some(&se.source.hash) != crate::component::fingerprint(comp).as_ref()
+    {
         return Err(err(format!(
             "superelement file {} is stale: the mesh or the component file changed since it was reduced; `clonk simulate` rebuilds it, or {}",
             shown.display(),
