@@ -49,13 +49,8 @@ fn case1_reproduces_table3() {
             "zeta{}",
             k + 1
         );
-        for c in 0..4 {
-            assert!(
-                (md.magnitude[c] - PHI[k][c]).abs() < 0.05,
-                "phi{}{}",
-                k + 1,
-                c + 1
-            );
+        for (c, (got, want)) in md.magnitude.iter().zip(PHI[k]).enumerate() {
+            assert!((got - want).abs() < 0.05, "phi{}{}", k + 1, c + 1);
         }
     }
 }

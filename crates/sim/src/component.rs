@@ -183,7 +183,7 @@ pub enum ReduceError {
         file: PathBuf,
         name: String,
         #[source]
-        source: clonk_cms::CmsError,
+        source: Box<clonk_cms::CmsError>,
     },
 }
 
@@ -217,7 +217,7 @@ pub fn reduce_component(
         clonk_cms::reduce(&shell.model, &opts).map_err(|source| ReduceError::Reduce {
             file: c.source.clone(),
             name: c.name.clone(),
-            source,
+            source: Box::new(source),
         })?;
     superelement.source.hash = fingerprint(c).unwrap_or_default();
     Ok(Reduction {
@@ -325,7 +325,7 @@ pub fn ensure_superelement(
     clonk_cms::io::write(&r.superelement, path).map_err(|source| ReduceError::Reduce {
         file: c.source.clone(),
         name: c.name.clone(),
-        source,
+        source: Box::new(source),
     })?;
     Ok(SuperelementState::Built { reason })
 }

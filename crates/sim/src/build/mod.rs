@@ -285,7 +285,7 @@ fn integrator_options(lc: &LoadCase) -> IntegratorOptions {
             h_max,
         },
     };
-    let integrator = IntegratorOptions {
+    IntegratorOptions {
         rho_inf: is.rho_inf,
         h,
         control,
@@ -293,6 +293,5 @@ fn integrator_options(lc: &LoadCase) -> IntegratorOptions {
             .newton_tol
             .unwrap_or(IntegratorOptions::default().newton_tol),
         ..IntegratorOptions::default()
-    };
-    integrator
+    }
 }
