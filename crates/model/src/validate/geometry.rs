@@ -25,34 +25,23 @@ pub fn check_inertia(i: &Mat3) -> Result<(), String> {
     Ok(())
 }
 
-/// Eigenvalues of a symmetric 3×3 matrix, ascending (trigonometric closed
-/// form; Smith 1961).
+/// Eigenvalues of a symmetric 3×3 matrix (its lower triangle is read),
+/// ascending: nalgebra's symmetric QR algorithm, as elsewhere in clonk. A
+/// matrix with a non-finite entry gives NaN.
 pub fn sym3_eigenvalues(a: &Mat3) -> [f64; 3] {
-    let p1 = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
-    if p1 == 0.0 {
-        let mut d = [a[0][0], a[1][1], a[2][2]];
-        d.sort_by(|x, y| x.total_cmp(y));
-        return d;
+    if a.iter().flatten().any(|x| !x.is_finite()) {
+        // The QR iteration would not converge on NaN.
+        return [f64::NAN; 3];
     }
-    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
-    let p2 = (a[0][0] - q).powi(2) + (a[1][1] - q).powi(2) + (a[2][2] - q).powi(2) + 2.0 * p1;
-    let p = (p2 / 6.0).sqrt();
-    let mut b = [[0.0; 3]; 3];
-    for r in 0..3 {
-        for c in 0..3 {
-            b[r][c] = (a[r][c] - if r == c { q } else { 0.0 }) / p;
-        }
-    }
-    let detb = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1])
-        - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
-        + b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]);
-    let r = (detb / 2.0).clamp(-1.0, 1.0);
-    let phi = r.acos() / 3.0;
-    let e1 = q + 2.0 * p * phi.cos();
-    let e3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
-    let e2 = 3.0 * q - e1 - e3;
-    let mut d = [e1, e2, e3];
-    d.sort_by(|x, y| x.total_cmp(y));
+    let mut d: [f64; 3] = if a[1][0] == 0.0 && a[2][0] == 0.0 && a[2][1] == 0.0 {
+        // Principal axes given (three inertia components): the moments
+        // exactly, without the QR iteration's scaling by the largest entry.
+        [a[0][0], a[1][1], a[2][2]]
+    } else {
+        let m = nalgebra::Matrix3::from_fn(|r, c| a[r][c]);
+        nalgebra::SymmetricEigen::new(m).eigenvalues.into()
+    };
+    d.sort_by(f64::total_cmp);
     d
 }
 
@@ -99,4 +88,50 @@ pub fn marker_world(parts: &[Part], m: MarkerRef) -> [f64; 3] {
         *wr += (0..3).map(|k| p.rotation[r][k] * local[k]).sum::<f64>();
     }
     w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Principal moments of tensors built as R diag(p) Rᵀ, against p: the
+    /// eigenvalues of a symmetric matrix are well conditioned (Weyl), so
+    /// the error is a few ulps of the largest moment. So a slender rod,
+    /// (1e-10, 1, 1), keeps a positive axial moment in a rotated frame
+    /// and is accepted.
+    #[test]
+    fn eigenvalues_of_a_rotated_diagonal() {
+        let r = axis_angle([0.48, 0.6, 0.64], 0.7);
+        for p in [
+            [1.0, 2.0, 3.0],
+            [1e-4, 1.0, 1.0],
+            [1e-10, 1.0, 1.0],
+            [2.0, 2.0, 2.0],
+        ] {
+            let mut a = [[0.0; 3]; 3];
+            for (x, row) in a.iter_mut().enumerate() {
+                for (y, v) in row.iter_mut().enumerate() {
+                    *v = (0..3).map(|q| r[x][q] * p[q] * r[y][q]).sum();
+                }
+            }
+            let e = sym3_eigenvalues(&a);
+            for (e, p) in e.iter().zip(p) {
+                assert!((e - p).abs() < 1e-14 * 3.0, "{e} vs {p}");
+            }
+            assert!(check_inertia(&a).is_ok(), "{p:?}");
+        }
+    }
+
+    /// Diagonal tensors keep their moments exactly, so the two boundaries of
+    /// the check are exact there: a zero moment is refused, I₃ = I₁ + I₂
+    /// (a thin plate) accepted.
+    #[test]
+    fn inertia_boundaries_on_diagonal_tensors() {
+        let d = |a, b, c| [[a, 0.0, 0.0], [0.0, b, 0.0], [0.0, 0.0, c]];
+        assert_eq!(sym3_eigenvalues(&d(3.0, 1.0, 2.0)), [1.0, 2.0, 3.0]);
+        assert!(check_inertia(&d(1.0, 1.0, 0.0)).is_err());
+        assert!(check_inertia(&d(1.0, 1.0, 2.0)).is_ok());
+        assert!(check_inertia(&d(1.0, 1.0, 2.001)).is_err());
+        assert!(sym3_eigenvalues(&d(f64::NAN, 1.0, 1.0))[0].is_nan());
+    }
 }
