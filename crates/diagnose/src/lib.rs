@@ -39,9 +39,6 @@
 //! not 3.72 %); frequencies in Hz. Errors: one enum,
 //! [`DiagnoseError`], naming the parameter, target, file or argument.
 
-// Dense numerical kernels index several arrays with one loop variable.
-#![allow(clippy::needless_range_loop)]
-
 pub mod error;
 pub mod fit;
 pub mod impact;

@@ -748,8 +748,27 @@ pub fn solve_multistart(
 
 /// Solve starting from `start` (physical units) instead of the parameters'
 /// `initial` values.
+///
+/// One iteration (`iterate`): update the scaling, test the gradient, take
+/// the SVD of the scaled Jacobian, then damping trials on that SVD
+/// (`damped_step`) until a step is accepted (new Jacobian, next iteration)
+/// or a test ends the run. At the end, the uncertainty and identifiability
+/// analysis in physical parameters (`uncertainty`).
 pub fn solve_from(problem: &Problem<'_>, start: &[f64], options: &LmOptions) -> Result<FitReport> {
-    let params = &problem.params;
+    check_start(&problem.params, start)?;
+    let n = residual_count(problem, start)?;
+    let ev = Evaluator {
+        problem,
+        n,
+        evaluations: AtomicUsize::new(1),
+    };
+    let mut it = Iterate::start(&ev, start, options)?;
+    let termination = iterate(&ev, &mut it, options)?;
+    report(&ev, start, it, termination, options)
+}
+
+/// One starting value per parameter, inside its bound; names unique.
+fn check_start(params: &[Parameter], start: &[f64]) -> Result<()> {
     let m = params.len();
     if start.len() != m {
         return Err(DiagnoseError::Parameter {
@@ -772,12 +791,16 @@ pub fn solve_from(problem: &Problem<'_>, start: &[f64], options: &LmOptions) -> 
             });
         }
     }
-    let initial: Vec<f64> = start.to_vec();
-    let r_first =
-        (problem.residual)(&initial).map_err(|reason| DiagnoseError::InitialEvaluation {
-            params: fmt_params(params, &initial),
-            reason,
-        })?;
+    Ok(())
+}
+
+/// The number of residuals, from a first model run at `start`; the
+/// weights must match it.
+fn residual_count(problem: &Problem<'_>, start: &[f64]) -> Result<usize> {
+    let r_first = (problem.residual)(start).map_err(|reason| DiagnoseError::InitialEvaluation {
+        params: fmt_params(&problem.params, start),
+        reason,
+    })?;
     let n = r_first.len();
     if n == 0 {
         return Err(DiagnoseError::Residual {
@@ -791,184 +814,385 @@ pub fn solve_from(problem: &Problem<'_>, start: &[f64], options: &LmOptions) -> 
             });
         }
     }
-    let ev = Evaluator {
-        problem,
-        n,
-        evaluations: AtomicUsize::new(1),
-    };
-    let mut u: Vec<f64> = params
-        .iter()
-        .zip(start)
-        .map(|(p, &x)| p.bound.to_internal(x))
-        .collect();
-    let mut r = ev
-        .eval(&u)
-        .map_err(|reason| DiagnoseError::InitialEvaluation {
-            params: fmt_params(params, &initial),
-            reason,
-        })?;
-    let residual_norm_initial = r.norm();
-    let mut cost = 0.5 * r.norm_squared();
-    let jac_err = |e: String| DiagnoseError::Residual {
+    Ok(n)
+}
+
+fn jacobian_error(e: String) -> DiagnoseError {
+    DiagnoseError::Residual {
         reason: format!("Jacobian: {e}"),
-    };
-    let mut jac = ev.jacobian(&u, &r, options.difference).map_err(jac_err)?;
-    let mut jacobians = 1usize;
-    let mut d: Vec<f64> = (0..m)
-        .map(|k| {
-            let c = jac.column(k).norm();
-            if c > 0.0 {
-                c
-            } else {
-                1.0
-            }
-        })
-        .collect();
-    let mut mu = -1.0f64;
-    let mut nu = 2.0f64;
-    let mut polish_steps = 0usize;
-    let mut iterations = 0usize;
-    let mut last_failure = String::new();
+    }
+}
 
-    let termination = 'outer: loop {
-        if cost == 0.0 {
-            break Termination::ZeroResidual;
-        }
-        if iterations >= options.max_iterations {
-            break Termination::MaxIterations;
-        }
-        for k in 0..m {
-            d[k] = d[k].max(jac.column(k).norm());
-        }
-        let mut js = jac.clone();
-        for k in 0..m {
-            js.column_mut(k).scale_mut(1.0 / d[k]);
-        }
-        // Gradient test: cosines between r and the columns of J.
-        let rn = r.norm();
-        let gcos = (0..m)
-            .map(|k| {
-                let c = js.column(k);
-                let cn = c.norm();
-                if cn == 0.0 {
-                    0.0
-                } else {
-                    (c.dot(&r) / (cn * rn)).abs()
-                }
-            })
-            .fold(0.0, f64::max);
-        if gcos <= options.gtol {
-            break Termination::GradientConverged;
-        }
-        let (uu, s, vv) = thin_svd(&js);
-        let rr = if uu.nrows() > n {
-            let mut x = DVector::zeros(uu.nrows());
-            x.rows_mut(0, n).copy_from(&r);
-            x
-        } else {
-            r.clone()
-        };
-        let utr = uu.transpose() * rr;
-        let du_norm: f64 = (0..m).map(|k| (d[k] * u[k]).powi(2)).sum::<f64>().sqrt();
-        if mu < 0.0 {
-            let smax = s.iter().fold(0.0f64, |a, &b| a.max(b));
-            mu = options.tau * smax * smax;
-            if mu == 0.0 {
-                mu = options.tau;
-            }
-        }
-        loop {
-            if ev.evaluations.load(Ordering::Relaxed) >= options.max_evaluations {
-                break 'outer Termination::MaxEvaluations;
-            }
-            let coef = DVector::from_iterator(
-                s.len(),
-                s.iter().zip(utr.iter()).map(|(&si, &gi)| {
-                    let den = si * si + mu;
-                    if den > 0.0 {
-                        -si / den * gi
-                    } else {
-                        0.0
-                    }
-                }),
-            );
-            let hs = &vv * coef;
-            let hs_norm = hs.norm();
-            let h: Vec<f64> = (0..m).map(|k| hs[k] / d[k]).collect();
-            let u_new: Vec<f64> = u.iter().zip(&h).map(|(a, b)| a + b).collect();
-            if u_new == u || hs_norm <= options.xtol * (du_norm + options.xtol) {
-                break 'outer Termination::StepConverged;
-            }
-            let jh = &jac * DVector::from_vec(h.clone());
-            let pred = -(r.dot(&jh)) - 0.5 * jh.norm_squared();
-            match ev.eval(&u_new) {
-                Ok(r_new) => {
-                    let cost_new = 0.5 * r_new.norm_squared();
-                    let actual = cost - cost_new;
-                    let rho = if pred > 0.0 { actual / pred } else { -1.0 };
-                    // Below the rounding level of the cost the gain ratio is
-                    // noise: a step whose predicted gain is that small and
-                    // that does not raise the cost beyond rounding is the
-                    // polishing step.
-                    let noise = 1e3 * f64::EPSILON * cost;
-                    let polish = pred.abs() <= noise && cost_new <= cost + noise;
-                    if rho > 1e-4 || polish {
-                        let small = actual <= options.ftol * cost && pred <= options.ftol * cost;
-                        u = u_new;
-                        r = r_new;
-                        cost = cost_new;
-                        iterations += 1;
-                        if rho > 1e-4 {
-                            mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
-                        } else {
-                            mu /= 10.0;
-                        }
-                        if pred.abs() <= noise {
-                            polish_steps += 1;
-                            if polish_steps >= 20 {
-                                break 'outer Termination::StepConverged;
-                            }
-                        } else {
-                            polish_steps = 0;
-                        }
-                        nu = 2.0;
-                        if small {
-                            break 'outer Termination::CostConverged;
-                        }
-                        jac = ev.jacobian(&u, &r, options.difference).map_err(jac_err)?;
-                        jacobians += 1;
-                        break;
-                    }
-                    if pred <= options.ftol * cost && actual.abs() <= options.ftol * cost {
-                        break 'outer Termination::CostConverged;
-                    }
-                }
-                Err(e) => last_failure = e,
-            }
-            mu *= nu;
-            nu *= 2.0;
-            if !mu.is_finite() || mu > 1e300 || nu > 1e300 {
-                break 'outer Termination::NoProgress(last_failure);
-            }
-        }
-    };
+/// Nielsen's damping: μ of `(JᵀJ + μD²)`, its growth factor ν on a
+/// rejected step, and the polishing steps taken in a row.
+struct Damping {
+    /// Negative until the first SVD sets `μ₀ = τ max sᵢ²`.
+    mu: f64,
+    nu: f64,
+    polish_steps: usize,
+}
 
-    // Statistical analysis at the solution, in physical parameters.
-    let values = ev.physical(&u);
-    let mut jp = ev.jacobian(&u, &r, Difference::Central).map_err(jac_err)?;
-    jacobians += 1;
-    let mut at_bound = vec![false; m];
-    for k in 0..m {
-        let dk = params[k].bound.derivative(u[k]);
-        let scale = values[k].abs().max(1e-300);
-        if params[k].bound != Bound::Free && dk.abs() < 1e-12 * scale {
-            at_bound[k] = true;
-        }
-        if dk != 0.0 {
-            jp.column_mut(k).scale_mut(1.0 / dk);
+impl Damping {
+    /// Polishing steps in a row that end the run (the step no longer
+    /// changes the cost beyond rounding).
+    const MAX_POLISH_STEPS: usize = 20;
+
+    fn new() -> Self {
+        Self {
+            mu: -1.0,
+            nu: 2.0,
+            polish_steps: 0,
         }
     }
-    let ssr = r.norm_squared();
+
+    /// `μ₀ = τ max sᵢ²` (τ if J D⁻¹ is zero), once.
+    fn start(&mut self, s: &DVector<f64>, tau: f64) {
+        if self.mu < 0.0 {
+            let smax = s.iter().fold(0.0f64, |a, &b| a.max(b));
+            self.mu = tau * smax * smax;
+            if self.mu == 0.0 {
+                self.mu = tau;
+            }
+        }
+    }
+
+    /// After an accepted step: `μ ← μ·max(⅓, 1 − (2ρ − 1)³)` (a polishing
+    /// step: μ/10), ν ← 2. True when the polishing steps in a row reach
+    /// [`Self::MAX_POLISH_STEPS`].
+    fn accept(&mut self, gain: &Gain) -> bool {
+        if gain.rho > 1e-4 {
+            self.mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * gain.rho - 1.0).powi(3));
+        } else {
+            self.mu /= 10.0;
+        }
+        if gain.pred.abs() <= gain.noise {
+            self.polish_steps += 1;
+            if self.polish_steps >= Self::MAX_POLISH_STEPS {
+                return true;
+            }
+        } else {
+            self.polish_steps = 0;
+        }
+        self.nu = 2.0;
+        false
+    }
+
+    /// After a rejected step: `μ ← μ·ν, ν ← 2ν`. False when the damping
+    /// has grown without bound.
+    fn reject(&mut self) -> bool {
+        self.mu *= self.nu;
+        self.nu *= 2.0;
+        self.mu.is_finite() && self.mu <= 1e300 && self.nu <= 1e300
+    }
+}
+
+/// The state of the iterations.
+struct Iterate {
+    /// Internal (unbounded) parameters.
+    u: Vec<f64>,
+    /// Weighted residuals at `u`.
+    r: DVector<f64>,
+    /// `½ ‖r‖²`.
+    cost: f64,
+    /// `∂r/∂u` at `u`.
+    jac: DMatrix<f64>,
+    /// Moré's scaling `D`: the largest column norms of `J` so far.
+    d: Vec<f64>,
+    damping: Damping,
+    residual_norm_initial: f64,
+    /// Accepted steps.
+    iterations: usize,
+    jacobians: usize,
+    /// The last model failure at a trial point (reported with
+    /// [`Termination::NoProgress`]).
+    last_failure: String,
+}
+
+impl Iterate {
+    /// Residuals and Jacobian at `start`; `D` from the Jacobian's column
+    /// norms (1 for a zero column).
+    fn start(ev: &Evaluator, start: &[f64], options: &LmOptions) -> Result<Self> {
+        let params = &ev.problem.params;
+        let u: Vec<f64> = params
+            .iter()
+            .zip(start)
+            .map(|(p, &x)| p.bound.to_internal(x))
+            .collect();
+        let r = ev
+            .eval(&u)
+            .map_err(|reason| DiagnoseError::InitialEvaluation {
+                params: fmt_params(params, start),
+                reason,
+            })?;
+        let residual_norm_initial = r.norm();
+        let cost = 0.5 * r.norm_squared();
+        let jac = ev
+            .jacobian(&u, &r, options.difference)
+            .map_err(jacobian_error)?;
+        let d: Vec<f64> = (0..params.len())
+            .map(|k| {
+                let c = jac.column(k).norm();
+                if c > 0.0 {
+                    c
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        Ok(Self {
+            u,
+            r,
+            cost,
+            jac,
+            d,
+            damping: Damping::new(),
+            residual_norm_initial,
+            iterations: 0,
+            jacobians: 1,
+            last_failure: String::new(),
+        })
+    }
+
+    /// `D ← max(D, column norms of J)`, and `J D⁻¹`.
+    fn scaled_jacobian(&mut self) -> DMatrix<f64> {
+        for (k, dk) in self.d.iter_mut().enumerate() {
+            *dk = dk.max(self.jac.column(k).norm());
+        }
+        let mut js = self.jac.clone();
+        for (k, &dk) in self.d.iter().enumerate() {
+            js.column_mut(k).scale_mut(1.0 / dk);
+        }
+        js
+    }
+
+    /// Takes the trial step; the cost test uses the reduction from the old
+    /// cost. Then a new Jacobian (`Ok(None)`), unless a test ends the run.
+    fn accept(
+        &mut self,
+        ev: &Evaluator,
+        u_new: Vec<f64>,
+        r_new: DVector<f64>,
+        gain: &Gain,
+        options: &LmOptions,
+    ) -> Result<Option<Termination>> {
+        let small =
+            gain.actual <= options.ftol * self.cost && gain.pred <= options.ftol * self.cost;
+        self.u = u_new;
+        self.r = r_new;
+        self.cost = gain.cost_new;
+        self.iterations += 1;
+        if self.damping.accept(gain) {
+            return Ok(Some(Termination::StepConverged));
+        }
+        if small {
+            return Ok(Some(Termination::CostConverged));
+        }
+        self.jac = ev
+            .jacobian(&self.u, &self.r, options.difference)
+            .map_err(jacobian_error)?;
+        self.jacobians += 1;
+        Ok(None)
+    }
+}
+
+/// The largest cosine between the residual and a column of the scaled
+/// Jacobian (MINPACK's gradient test; a zero column counts 0).
+fn gradient_cosine(js: &DMatrix<f64>, r: &DVector<f64>) -> f64 {
+    let rn = r.norm();
+    js.column_iter()
+        .map(|c| {
+            let cn = c.norm();
+            if cn == 0.0 {
+                0.0
+            } else {
+                (c.dot(r) / (cn * rn)).abs()
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The SVD `J D⁻¹ = U S Vᵀ` of one iteration and what every damping trial
+/// on it reuses.
+struct ScaledSvd {
+    s: DVector<f64>,
+    v: DMatrix<f64>,
+    /// `Uᵀ r` (r padded with zeros when n < p).
+    utr: DVector<f64>,
+    /// `‖D u‖`, the scale of the step test.
+    du_norm: f64,
+}
+
+/// A damped step `h = −D⁻¹ V diag(s/(s² + μ)) Uᵀ r`.
+struct Step {
+    /// `‖D h‖`.
+    hs_norm: f64,
+    h: Vec<f64>,
+    /// `u + h`.
+    u_new: Vec<f64>,
+}
+
+impl ScaledSvd {
+    fn new(js: &DMatrix<f64>, it: &Iterate) -> Self {
+        let n = it.r.len();
+        let (uu, s, v) = thin_svd(js);
+        let rr = if uu.nrows() > n {
+            let mut x = DVector::zeros(uu.nrows());
+            x.rows_mut(0, n).copy_from(&it.r);
+            x
+        } else {
+            it.r.clone()
+        };
+        let utr = uu.transpose() * rr;
+        let du_norm: f64 =
+            it.d.iter()
+                .zip(&it.u)
+                .map(|(dk, uk)| (dk * uk).powi(2))
+                .sum::<f64>()
+                .sqrt();
+        Self { s, v, utr, du_norm }
+    }
+
+    /// The step for damping `mu` from `u`.
+    fn step(&self, mu: f64, d: &[f64], u: &[f64]) -> Step {
+        let coef = DVector::from_iterator(
+            self.s.len(),
+            self.s.iter().zip(self.utr.iter()).map(|(&si, &gi)| {
+                let den = si * si + mu;
+                if den > 0.0 {
+                    -si / den * gi
+                } else {
+                    0.0
+                }
+            }),
+        );
+        let hs = &self.v * coef;
+        let hs_norm = hs.norm();
+        let h: Vec<f64> = d.iter().enumerate().map(|(k, dk)| hs[k] / dk).collect();
+        let u_new: Vec<f64> = u.iter().zip(&h).map(|(a, b)| a + b).collect();
+        Step { hs_norm, h, u_new }
+    }
+}
+
+/// A trial step's cost against the linear model's prediction.
+struct Gain {
+    cost_new: f64,
+    /// `cost − cost_new`.
+    actual: f64,
+    /// `−rᵀJh − ½‖Jh‖²`.
+    pred: f64,
+    /// `actual / pred` (−1 if no reduction is predicted).
+    rho: f64,
+    /// The rounding level of the cost.
+    noise: f64,
+    /// Below the rounding level the gain ratio is noise: a step whose
+    /// predicted gain is that small and that does not raise the cost
+    /// beyond rounding is the polishing step.
+    polish: bool,
+}
+
+/// The reduction of the cost that the linear model `r + J h` predicts.
+fn predicted_reduction(it: &Iterate, h: &[f64]) -> f64 {
+    let jh = &it.jac * DVector::from_vec(h.to_vec());
+    -(it.r.dot(&jh)) - 0.5 * jh.norm_squared()
+}
+
+impl Gain {
+    fn new(cost: f64, pred: f64, r_new: &DVector<f64>) -> Self {
+        let cost_new = 0.5 * r_new.norm_squared();
+        let actual = cost - cost_new;
+        let rho = if pred > 0.0 { actual / pred } else { -1.0 };
+        let noise = 1e3 * f64::EPSILON * cost;
+        let polish = pred.abs() <= noise && cost_new <= cost + noise;
+        Self {
+            cost_new,
+            actual,
+            pred,
+            rho,
+            noise,
+            polish,
+        }
+    }
+
+    fn accepted(&self) -> bool {
+        self.rho > 1e-4 || self.polish
+    }
+}
+
+/// The iterations from `it` until a test ends them.
+fn iterate(ev: &Evaluator, it: &mut Iterate, options: &LmOptions) -> Result<Termination> {
+    loop {
+        if it.cost == 0.0 {
+            return Ok(Termination::ZeroResidual);
+        }
+        if it.iterations >= options.max_iterations {
+            return Ok(Termination::MaxIterations);
+        }
+        let js = it.scaled_jacobian();
+        if gradient_cosine(&js, &it.r) <= options.gtol {
+            return Ok(Termination::GradientConverged);
+        }
+        let svd = ScaledSvd::new(&js, it);
+        it.damping.start(&svd.s, options.tau);
+        if let Some(t) = damped_step(ev, it, &svd, options)? {
+            return Ok(t);
+        }
+    }
+}
+
+/// Damping trials on one SVD: `Ok(None)` once a step is accepted, or the
+/// test that ends the run (evaluation limit, step, cost, no progress).
+fn damped_step(
+    ev: &Evaluator,
+    it: &mut Iterate,
+    svd: &ScaledSvd,
+    options: &LmOptions,
+) -> Result<Option<Termination>> {
+    loop {
+        if ev.evaluations.load(Ordering::Relaxed) >= options.max_evaluations {
+            return Ok(Some(Termination::MaxEvaluations));
+        }
+        let step = svd.step(it.damping.mu, &it.d, &it.u);
+        if step.u_new == it.u || step.hs_norm <= options.xtol * (svd.du_norm + options.xtol) {
+            return Ok(Some(Termination::StepConverged));
+        }
+        let pred = predicted_reduction(it, &step.h);
+        match ev.eval(&step.u_new) {
+            Ok(r_new) => {
+                let gain = Gain::new(it.cost, pred, &r_new);
+                if gain.accepted() {
+                    return it.accept(ev, step.u_new, r_new, &gain, options);
+                }
+                let ftol = options.ftol * it.cost;
+                if gain.pred <= ftol && gain.actual.abs() <= ftol {
+                    return Ok(Some(Termination::CostConverged));
+                }
+            }
+            Err(e) => it.last_failure = e,
+        }
+        if !it.damping.reject() {
+            return Ok(Some(Termination::NoProgress(std::mem::take(
+                &mut it.last_failure,
+            ))));
+        }
+    }
+}
+
+/// The report at the solution: values, the uncertainty analysis and the
+/// run's statistics.
+fn report(
+    ev: &Evaluator,
+    start: &[f64],
+    mut it: Iterate,
+    termination: Termination,
+    options: &LmOptions,
+) -> Result<FitReport> {
+    let params = &ev.problem.params;
+    let values = ev.physical(&it.u);
+    let (jp, at_bound) = physical_jacobian(ev, &it.u, &it.r, &values)?;
+    it.jacobians += 1;
+    let n = ev.n;
+    let m = params.len();
+    let ssr = it.r.norm_squared();
     let dof = n.saturating_sub(m);
     let sigma2 = if !options.scale_covariance {
         1.0
@@ -977,18 +1201,93 @@ pub fn solve_from(problem: &Problem<'_>, start: &[f64], options: &LmOptions) -> 
     } else {
         f64::NAN
     };
+    let unc = uncertainty(params, &values, jp, &at_bound, sigma2, options.rank_rtol);
+    Ok(FitReport {
+        names: params.iter().map(|p| p.name.clone()).collect(),
+        initial: start.to_vec(),
+        values,
+        std_errors: unc.std_errors,
+        covariance: unc.covariance,
+        correlation: unc.correlation,
+        at_bound,
+        residual_norm_initial: it.residual_norm_initial,
+        residual_norm_final: ssr.sqrt(),
+        sum_of_squares: ssr,
+        residual_std: if dof > 0 {
+            (ssr / dof as f64).sqrt()
+        } else {
+            f64::NAN
+        },
+        n_residuals: n,
+        iterations: it.iterations,
+        evaluations: ev.evaluations.load(Ordering::Relaxed),
+        jacobians: it.jacobians,
+        termination,
+        singular_values: unc.singular_values,
+        free_directions: unc.free_directions,
+    })
+}
+
+/// `∂r/∂p` at the solution (central differences unless analytic), and the
+/// parameters whose transform is saturated there (`dp/du ≈ 0`: at a
+/// bound).
+fn physical_jacobian(
+    ev: &Evaluator,
+    u: &[f64],
+    r: &DVector<f64>,
+    values: &[f64],
+) -> Result<(DMatrix<f64>, Vec<bool>)> {
+    let params = &ev.problem.params;
+    let mut jp = ev
+        .jacobian(u, r, Difference::Central)
+        .map_err(jacobian_error)?;
+    let mut at_bound = vec![false; params.len()];
+    for (k, p) in params.iter().enumerate() {
+        let dk = p.bound.derivative(u[k]);
+        let scale = values[k].abs().max(1e-300);
+        if p.bound != Bound::Free && dk.abs() < 1e-12 * scale {
+            at_bound[k] = true;
+        }
+        if dk != 0.0 {
+            jp.column_mut(k).scale_mut(1.0 / dk);
+        }
+    }
+    Ok((jp, at_bound))
+}
+
+/// The statistics of the report at the solution.
+struct Uncertainty {
+    std_errors: Vec<f64>,
+    covariance: Vec<Vec<f64>>,
+    correlation: Vec<Vec<f64>>,
+    /// Of the column-normalised Jacobian, descending.
+    singular_values: Vec<f64>,
+    free_directions: Vec<FreeDirection>,
+}
+
+/// `Cov = σ² (J_pᵀ J_p)⁻¹` from the SVD of the column-normalised `J_p`,
+/// singular values below `rank_rtol · s_max` taken as free directions.
+fn uncertainty(
+    params: &[Parameter],
+    values: &[f64],
+    mut jp: DMatrix<f64>,
+    at_bound: &[bool],
+    sigma2: f64,
+    rank_rtol: f64,
+) -> Uncertainty {
+    let m = params.len();
     // A parameter held at a bound is fixed there for the analysis: its
     // column is dropped (zeroed and excluded from the free directions).
-    for k in 0..m {
-        if at_bound[k] {
+    for (k, &b) in at_bound.iter().enumerate() {
+        if b {
             jp.column_mut(k).fill(0.0);
         }
     }
     let colnorm: Vec<f64> = (0..m).map(|k| jp.column(k).norm()).collect();
     let mut jn = jp.clone();
-    for k in 0..m {
-        if colnorm[k] > 0.0 {
-            jn.column_mut(k).scale_mut(1.0 / colnorm[k]);
+    for (k, &c) in colnorm.iter().enumerate() {
+        if c > 0.0 {
+            jn.column_mut(k).scale_mut(1.0 / c);
         }
     }
     let (_, s, vv) = thin_svd(&jn);
@@ -1000,55 +1299,31 @@ pub fn solve_from(problem: &Problem<'_>, start: &[f64], options: &LmOptions) -> 
     let mut in_free = vec![false; m];
     for &i in &order {
         let v = vv.column(i);
-        if s[i] > options.rank_rtol * smax && smax > 0.0 {
+        if s[i] > rank_rtol * smax && smax > 0.0 {
             cov += (v * v.transpose()) / (s[i] * s[i]);
         } else if (0..m).all(|k| at_bound[k] || v[k].abs() <= 0.05) {
             // The null direction of a dropped (at-bound) column.
         } else {
-            // Physical direction δp_k = v_k / c_k, expressed relative to p.
-            let mut comp: Vec<f64> = (0..m)
-                .map(|k| {
-                    let dp = if colnorm[k] > 0.0 {
-                        v[k] / colnorm[k]
-                    } else {
-                        v[k]
-                    };
-                    if values[k] != 0.0 {
-                        dp / values[k].abs()
-                    } else {
-                        dp
-                    }
-                })
-                .collect();
-            let big = comp.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
-            let lead = comp
-                .iter()
-                .copied()
-                .find(|c| c.abs() > 0.5 * big)
-                .unwrap_or(1.0);
-            for c in &mut comp {
-                *c /= big * lead.signum();
-            }
-            for k in 0..m {
+            let ratio = if smax > 0.0 { s[i] / smax } else { 0.0 };
+            free_directions.push(free_direction(
+                params,
+                values,
+                &colnorm,
+                v.as_slice(),
+                ratio,
+            ));
+            for (k, f) in in_free.iter_mut().enumerate() {
                 if v[k].abs() > 0.05 {
-                    in_free[k] = true;
+                    *f = true;
                 }
             }
-            free_directions.push(FreeDirection {
-                singular_value_ratio: if smax > 0.0 { s[i] / smax } else { 0.0 },
-                components: (0..m)
-                    .filter(|&k| comp[k].abs() > 1e-3)
-                    .map(|k| (params[k].name.clone(), comp[k]))
-                    .collect(),
-            });
         }
     }
     // Undo the column normalisation and scale by σ².
-    for a in 0..m {
-        for b in 0..m {
-            let ca = if colnorm[a] > 0.0 { colnorm[a] } else { 1.0 };
-            let cb = if colnorm[b] > 0.0 { colnorm[b] } else { 1.0 };
-            cov[(a, b)] *= sigma2 / (ca * cb);
+    let unit = |c: f64| if c > 0.0 { c } else { 1.0 };
+    for (a, &ca) in colnorm.iter().enumerate() {
+        for (b, &cb) in colnorm.iter().enumerate() {
+            cov[(a, b)] *= sigma2 / (unit(ca) * unit(cb));
         }
     }
     let std_errors: Vec<f64> = (0..m)
@@ -1062,11 +1337,12 @@ pub fn solve_from(problem: &Problem<'_>, start: &[f64], options: &LmOptions) -> 
             }
         })
         .collect();
+    let undefined = |k: usize| in_free[k] || at_bound[k];
     let covariance: Vec<Vec<f64>> = (0..m)
         .map(|a| {
             (0..m)
                 .map(|b| {
-                    if in_free[a] || in_free[b] || at_bound[a] || at_bound[b] {
+                    if undefined(a) || undefined(b) {
                         f64::NAN
                     } else {
                         cov[(a, b)]
@@ -1082,28 +1358,54 @@ pub fn solve_from(problem: &Problem<'_>, start: &[f64], options: &LmOptions) -> 
                 .collect()
         })
         .collect();
-    Ok(FitReport {
-        names: params.iter().map(|p| p.name.clone()).collect(),
-        initial,
-        values,
+    Uncertainty {
         std_errors,
         covariance,
         correlation,
-        at_bound,
-        residual_norm_initial,
-        residual_norm_final: ssr.sqrt(),
-        sum_of_squares: ssr,
-        residual_std: if dof > 0 {
-            (ssr / dof as f64).sqrt()
-        } else {
-            f64::NAN
-        },
-        n_residuals: n,
-        iterations,
-        evaluations: ev.evaluations.load(Ordering::Relaxed),
-        jacobians,
-        termination,
         singular_values: order.iter().map(|&i| s[i]).collect(),
         free_directions,
-    })
+    }
+}
+
+/// A null direction `v` of the column-normalised Jacobian in physical
+/// terms: `δp_k = v_k / c_k` relative to `p_k` (absolute where `p_k = 0`),
+/// scaled to a largest magnitude of 1 with its first large component
+/// positive; components below 1e-3 left out.
+fn free_direction(
+    params: &[Parameter],
+    values: &[f64],
+    colnorm: &[f64],
+    v: &[f64],
+    singular_value_ratio: f64,
+) -> FreeDirection {
+    let mut comp: Vec<f64> = v
+        .iter()
+        .zip(colnorm.iter().zip(values))
+        .map(|(&vk, (&ck, &pk))| {
+            let dp = if ck > 0.0 { vk / ck } else { vk };
+            if pk != 0.0 {
+                dp / pk.abs()
+            } else {
+                dp
+            }
+        })
+        .collect();
+    let big = comp.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+    let lead = comp
+        .iter()
+        .copied()
+        .find(|c| c.abs() > 0.5 * big)
+        .unwrap_or(1.0);
+    for c in &mut comp {
+        *c /= big * lead.signum();
+    }
+    FreeDirection {
+        singular_value_ratio,
+        components: params
+            .iter()
+            .zip(&comp)
+            .filter(|(_, c)| c.abs() > 1e-3)
+            .map(|(p, &c)| (p.name.clone(), c))
+            .collect(),
+    }
 }
