@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 mod check;
 mod common;
+mod diagnose;
 mod fit;
 mod gear;
 mod mesh;
@@ -149,6 +150,29 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Diagnose a mismatch between a model and a recording: recalibrate,
+    /// locate, name the left-out physics, fit it, and report the fit on a
+    /// held-out part (`DIR/report.json`, `report.html`, `updated_model.toml`).
+    Diagnose {
+        /// The model file (TOML).
+        model: PathBuf,
+        /// The load case the recording was taken under.
+        #[arg(long)]
+        case: String,
+        /// The recording (CSV, HDF5, UFF 58 or WAV; channels named as the
+        /// model's sensors).
+        #[arg(long)]
+        recording: PathBuf,
+        /// The output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Held-out fraction of the recording (its end).
+        #[arg(long, default_value_t = 0.3)]
+        held_out: f64,
+        /// Largest number of effects combined.
+        #[arg(long, default_value_t = 2)]
+        max_effects: usize,
+    },
     /// Parameter sweep of a load case (`clonk sweep MODEL --case NAME --over
     /// PATH=values --metric M --out FILE.h5`), or `clonk sweep merge FILES --out FILE.h5`.
     #[command(disable_help_flag = true)]
@@ -273,6 +297,21 @@ pub fn main() -> ExitCode {
         Command::Simulate { model, case, out } => simulate::run(&model, &case, &out),
         Command::Eigen { model, case, json } => simulate::eigen(&model, case.as_deref(), json),
         Command::Sweep { args } => sweep::main(&args),
+        Command::Diagnose {
+            model,
+            case,
+            recording,
+            out,
+            held_out,
+            max_effects,
+        } => diagnose::run(&diagnose::DiagnoseArgs {
+            model: &model,
+            case: &case,
+            recording: &recording,
+            out: &out,
+            held_out,
+            max_effects,
+        }),
         Command::Fit {
             model,
             case,

@@ -17,6 +17,8 @@
 //!
 //! - [`metric`]: what a sweep measures of a run (the `--metric` grammar).
 //! - [`study`]: a sweep of load cases and model parameters.
+//! - [`diagnosis`]: `clonk diagnose`: recalibrate, locate, name, fit and
+//!   score left-out physics against a recording.
 //! - [`fit`]: targets files, the simulated response of a model with its
 //!   parameters set, the fit, and the updated model file.
 //!
@@ -39,6 +41,7 @@
 //! not 3.72 %); frequencies in Hz. Errors: one enum,
 //! [`DiagnoseError`], naming the parameter, target, file or argument.
 
+pub mod diagnosis;
 pub mod error;
 pub mod fit;
 pub mod impact;

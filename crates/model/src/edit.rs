@@ -175,6 +175,55 @@ impl ModelText {
         write_value(table, &place.keys, si, provenance).map_err(err)
     }
 
+    /// Appends a `[[force]]` table given as TOML text (its keys, without
+    /// the header) and makes it active in load case `case` when the case
+    /// lists its forces. The text is checked to be one table with a unique
+    /// `name`.
+    pub fn add_force(&mut self, case: &str, force_toml: &str) -> Result<(), EditError> {
+        let parsed: DocumentMut = force_toml
+            .parse()
+            .map_err(|e: toml_edit::TomlError| EditError::Syntax(e.to_string()))?;
+        let table = parsed.as_table().clone();
+        let name = table
+            .get("name")
+            .and_then(Item::as_str)
+            .ok_or_else(|| EditError::Path {
+                path: "force".into(),
+                reason: "the new force has no `name`".into(),
+            })?
+            .to_string();
+        let err = |reason: String| EditError::Path {
+            path: format!("force.{name}"),
+            reason,
+        };
+        let forces = self
+            .doc
+            .entry("force")
+            .or_insert(Item::ArrayOfTables(toml_edit::ArrayOfTables::new()))
+            .as_array_of_tables_mut()
+            .ok_or_else(|| err("`force` is not a list of [[force]] tables".into()))?;
+        if forces
+            .iter()
+            .any(|t| t.get("name").and_then(Item::as_str) == Some(name.as_str()))
+        {
+            return Err(err("a force of that name exists".into()));
+        }
+        forces.push(table);
+        let cases = self
+            .doc
+            .get_mut("load_case")
+            .and_then(Item::as_array_of_tables_mut)
+            .ok_or_else(|| err("the file has no [[load_case]]".into()))?;
+        let lc = cases
+            .iter_mut()
+            .find(|t| t.get("name").and_then(Item::as_str) == Some(case))
+            .ok_or_else(|| err(format!("no [[load_case]] named `{case}`")))?;
+        if let Some(list) = lc.get_mut("forces").and_then(Item::as_array_mut) {
+            list.push(name.as_str());
+        }
+        Ok(())
+    }
+
     fn table_mut(&mut self, place: &Place) -> Result<&mut Table, String> {
         let item = self
             .doc

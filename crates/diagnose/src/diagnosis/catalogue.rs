@@ -1,0 +1,313 @@
+//! The catalogue of left-out physics: candidate effects at the places of a
+//! model where they can act, each a real model element (or a property of
+//! the recording) with its parameters and a plausible size.
+//!
+//! Physics ids are those of the project's diagnosis vocabulary
+//! (`coulomb_friction`, `viscous_damping`, `sensor_offset`, `sensor_gain`,
+//! `sensor_delay`, …).
+
+use clonk_model::model::{Force, ForceKind, Law};
+use clonk_model::spec::JointKind;
+use clonk_model::Model;
+
+use crate::lsq::Parameter;
+
+use super::record::Record;
+
+/// What a candidate adds.
+#[derive(Debug, Clone)]
+pub enum Effect {
+    /// A force element added to the model and to the load case.
+    Element(Force),
+    /// A property of the acquisition of one compared channel (index into
+    /// [`Record::channels`]).
+    Sensor { channel: usize, kind: SensorEffect },
+}
+
+/// How a recorded channel departs from the sensed quantity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SensorEffect {
+    /// `y = x + b`.
+    Offset,
+    /// `y = g x`.
+    Gain,
+    /// `y(t) = x(t − d)`.
+    Delay,
+}
+
+/// One candidate: an effect at a location with its parameters.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    /// Physics id of the vocabulary.
+    pub physics: &'static str,
+    /// The model element (joint, gear pair, sensor) where it acts.
+    pub location: String,
+    pub effect: Effect,
+    /// Its parameters: model parameter paths (`force.NAME.torque`) for
+    /// elements, `sensor.NAME.offset|gain|delay` for the recording.
+    pub params: Vec<Parameter>,
+    /// A plausible size of each parameter's departure from "no effect",
+    /// for the sensitivity (identifiability) test.
+    pub scale: Vec<f64>,
+    /// The parameter values at which the effect is absent.
+    pub absent: Vec<f64>,
+}
+
+impl Candidate {
+    /// A short label: `coulomb_friction at ring_bearing`.
+    pub fn label(&self) -> String {
+        format!("{} at {}", self.physics, self.location)
+    }
+}
+
+/// The largest applied torque magnitude of the load case (from the laws
+/// of its active torques), a scale for friction torques.
+fn torque_scale(model: &Model, case: &str) -> f64 {
+    let Some(lc) = model.load_case(case) else {
+        return 1.0;
+    };
+    let mut t: f64 = 0.0;
+    for &fi in &lc.forces {
+        if let ForceKind::Torque { law, .. } = &model.forces[fi].kind {
+            let v = match law {
+                Law::Constant(v) => v.abs(),
+                Law::Ramp { from, to, .. }
+                | Law::Step { from, to, .. }
+                | Law::Release { from, to, .. } => from.abs().max(to.abs()),
+                Law::Harmonic { amplitude, .. } => amplitude.abs(),
+                Law::Table { .. } => 0.0,
+            };
+            t = t.max(v);
+        }
+    }
+    if t > 0.0 {
+        t
+    } else {
+        1.0
+    }
+}
+
+/// The regularisation speed of the model's own friction elements (the
+/// modeller's choice), else 0.01 rad/s.
+fn friction_smoothing(model: &Model) -> f64 {
+    model
+        .forces
+        .iter()
+        .find_map(|f| match f.kind {
+            ForceKind::Friction { smoothing, .. } => Some(smoothing),
+            _ => None,
+        })
+        .unwrap_or(0.01)
+}
+
+/// Typical damping of the model's torsional elements (N m s/rad).
+fn damping_scale(model: &Model) -> f64 {
+    let c: Vec<f64> = model
+        .forces
+        .iter()
+        .filter_map(|f| match f.kind {
+            ForceKind::RotationalSpringDamper { damping, .. }
+            | ForceKind::TorsionalSpringDamper { damping, .. } => Some(damping),
+            _ => None,
+        })
+        .filter(|c| *c > 0.0)
+        .collect();
+    if c.is_empty() {
+        0.1
+    } else {
+        c.iter().sum::<f64>() / c.len() as f64
+    }
+}
+
+/// Whether friction already acts on this joint in the load case.
+fn has_friction(model: &Model, case: &str, joint: usize) -> bool {
+    model.load_case(case).is_some_and(|lc| {
+        lc.forces.iter().any(|&fi| {
+            matches!(model.forces[fi].kind, ForceKind::Friction { joint: j, .. } if j == joint)
+        })
+    })
+}
+
+/// Every candidate of the catalogue at every place of `model` (load case
+/// `case`) where it can act, and the recording's own candidates for every
+/// compared channel of `record`.
+pub fn candidates(model: &Model, case: &str, record: &Record) -> Vec<Candidate> {
+    let mut out = Vec::new();
+    let t_ref = torque_scale(model, case);
+    let smoothing = friction_smoothing(model);
+    let c_ref = damping_scale(model);
+    for (ji, j) in model.joints.iter().enumerate() {
+        if j.kind != JointKind::Revolute || has_friction(model, case, ji) {
+            continue;
+        }
+        // Dry friction of constant level at the joint.
+        let name = format!("diagnosed_friction_{}", j.name);
+        out.push(Candidate {
+            physics: "coulomb_friction",
+            location: j.name.clone(),
+            effect: Effect::Element(Force {
+                name: name.clone(),
+                kind: ForceKind::Friction {
+                    joint: ji,
+                    torque: Some(0.02 * t_ref),
+                    coefficient: None,
+                    normal_from: None,
+                    static_ratio: 1.0,
+                    smoothing,
+                },
+            }),
+            params: vec![Parameter::positive(
+                &format!("force.{name}.torque"),
+                0.02 * t_ref,
+            )],
+            scale: vec![0.02 * t_ref],
+            absent: vec![0.0],
+        });
+        // Dry friction proportional to the load of a gear mesh whose
+        // wheel or pinion this joint carries (seed 000 eq. 3).
+        for (gi, g) in model.gear_pairs.iter().enumerate() {
+            let on_gear = [g.pinion, g.wheel]
+                .into_iter()
+                .flatten()
+                .any(|p| j.i.part == p || j.j.part == p);
+            if !on_gear {
+                continue;
+            }
+            let name = format!("diagnosed_mesh_friction_{}", j.name);
+            out.push(Candidate {
+                physics: "coulomb_friction",
+                location: j.name.clone(),
+                effect: Effect::Element(Force {
+                    name: name.clone(),
+                    kind: ForceKind::Friction {
+                        joint: ji,
+                        torque: None,
+                        coefficient: Some(0.02),
+                        normal_from: Some(gi),
+                        static_ratio: 1.0,
+                        smoothing,
+                    },
+                }),
+                params: vec![Parameter::positive(
+                    &format!("force.{name}.coefficient"),
+                    0.02,
+                )],
+                scale: vec![0.02],
+                absent: vec![0.0],
+            });
+        }
+        // Viscous damping at the joint.
+        let name = format!("diagnosed_damping_{}", j.name);
+        out.push(Candidate {
+            physics: "viscous_damping",
+            location: j.name.clone(),
+            effect: Effect::Element(Force {
+                name: name.clone(),
+                kind: ForceKind::RotationalSpringDamper {
+                    joint: ji,
+                    stiffness: 0.0,
+                    damping: 0.1 * c_ref,
+                    preload: 0.0,
+                },
+            }),
+            params: vec![Parameter::positive(
+                &format!("force.{name}.damping"),
+                0.1 * c_ref,
+            )],
+            scale: vec![0.1 * c_ref],
+            absent: vec![0.0],
+        });
+    }
+    let dt = 1.0 / record.fs;
+    for (k, c) in record.channels.iter().enumerate() {
+        let sensor = |kind, param: Parameter, scale: f64, absent: f64| Candidate {
+            physics: match kind {
+                SensorEffect::Offset => "sensor_offset",
+                SensorEffect::Gain => "sensor_gain",
+                SensorEffect::Delay => "sensor_delay",
+            },
+            location: c.name.clone(),
+            effect: Effect::Sensor { channel: k, kind },
+            params: vec![param],
+            scale: vec![scale],
+            absent: vec![absent],
+        };
+        out.push(sensor(
+            SensorEffect::Offset,
+            Parameter::free(&format!("sensor.{}.offset", c.name), 0.0)
+                .with_typical(c.spread.max(c.sigma)),
+            3.0 * c.sigma,
+            0.0,
+        ));
+        out.push(sensor(
+            SensorEffect::Gain,
+            Parameter::interval(&format!("sensor.{}.gain", c.name), 1.0, 0.2, 5.0),
+            0.01,
+            1.0,
+        ));
+        out.push(sensor(
+            SensorEffect::Delay,
+            Parameter::interval(&format!("sensor.{}.delay", c.name), dt, 0.0, 2000.0 * dt)
+                .with_typical(10.0 * dt),
+            dt,
+            0.0,
+        ));
+    }
+    out
+}
+
+/// Adds an element candidate's force to `model` and to load case `case`.
+pub fn install(model: &mut Model, case: &str, c: &Candidate) {
+    if let Effect::Element(force) = &c.effect {
+        model.forces.push(force.clone());
+        let fi = model.forces.len() - 1;
+        if let Some(lc) = model.load_cases.iter_mut().find(|l| l.name == case) {
+            lc.forces.push(fi);
+        }
+    }
+}
+
+/// The `[[force]]` table of an element candidate with fitted `values`, as
+/// TOML keys for [`clonk_model::edit::ModelText::add_force`].
+pub fn force_toml(model: &Model, c: &Candidate, values: &[f64], provenance: &str) -> Option<String> {
+    let Effect::Element(f) = &c.effect else {
+        return None;
+    };
+    let joint = |j: usize| model.joints[j].name.clone();
+    let body = match &f.kind {
+        ForceKind::Friction {
+            joint: j,
+            torque,
+            normal_from,
+            smoothing,
+            ..
+        } => {
+            let level = match (torque, normal_from) {
+                (Some(_), _) => format!(
+                    "torque = {{ value = \"{:.6e} N m\", provenance = \"{provenance}\" }}",
+                    values[0]
+                ),
+                (None, Some(g)) => format!(
+                    "coefficient = {{ value = {:.6e}, provenance = \"{provenance}\" }}\nnormal_from = \"{}\"",
+                    values[0], model.gear_pairs[*g].name
+                ),
+                (None, None) => return None,
+            };
+            format!(
+                "kind = \"friction\"\njoint = \"{}\"\n{level}\nsmoothing = {{ value = \"{smoothing} rad/s\", provenance = \"the model's own friction regularisation, or 0.01 rad/s: assumption of clonk diagnose\" }}",
+                joint(*j)
+            )
+        }
+        ForceKind::RotationalSpringDamper { joint: j, .. } => format!(
+            "kind = \"rotational_spring_damper\"\njoint = \"{}\"\ndamping = {{ value = \"{:.6e} N m s/rad\", provenance = \"{provenance}\" }}",
+            joint(*j),
+            values[0]
+        ),
+        _ => return None,
+    };
+    Some(format!(
+        "name = \"{}\"\ndescription = \"{} added by clonk diagnose\"\n{body}\n",
+        f.name,
+        c.label()
+    ))
+}
