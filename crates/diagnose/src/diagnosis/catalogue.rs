@@ -269,7 +269,12 @@ pub fn install(model: &mut Model, case: &str, c: &Candidate) {
 
 /// The `[[force]]` table of an element candidate with fitted `values`, as
 /// TOML keys for [`clonk_model::edit::ModelText::add_force`].
-pub fn force_toml(model: &Model, c: &Candidate, values: &[f64], provenance: &str) -> Option<String> {
+pub fn force_toml(
+    model: &Model,
+    c: &Candidate,
+    values: &[f64],
+    provenance: &str,
+) -> Option<String> {
     let Effect::Element(f) = &c.effect else {
         return None;
     };

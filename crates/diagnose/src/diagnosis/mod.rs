@@ -206,7 +206,11 @@ struct Sim {
 
 fn simulate(model: &Model, case: &str) -> std::result::Result<Sim, String> {
     let r = crate::fit::response(model, case, &[], &[], false, true)?;
-    let time = r.channels.first().map(|c| c.time.clone()).unwrap_or_default();
+    let time = r
+        .channels
+        .first()
+        .map(|c| c.time.clone())
+        .unwrap_or_default();
     Ok(Sim {
         time,
         channels: r.channels.into_iter().map(|c| c.values).collect(),
@@ -295,7 +299,11 @@ impl<'a> Setup<'a> {
     }
 }
 
-fn predict_channels(sim: &Sim, record: &Record, effects: &[(usize, SensorEffect, f64)]) -> Vec<Vec<f64>> {
+fn predict_channels(
+    sim: &Sim,
+    record: &Record,
+    effects: &[(usize, SensorEffect, f64)],
+) -> Vec<Vec<f64>> {
     record
         .channels
         .iter()
@@ -375,7 +383,12 @@ fn noise_ratio(res: &[f64]) -> f64 {
 fn recalibration_params(model: &Model, case: &str) -> Vec<(String, f64)> {
     let active: Vec<&str> = model
         .load_case(case)
-        .map(|lc| lc.forces.iter().map(|&f| model.forces[f].name.as_str()).collect())
+        .map(|lc| {
+            lc.forces
+                .iter()
+                .map(|&f| model.forces[f].name.as_str())
+                .collect()
+        })
         .unwrap_or_default();
     clonk_model::params::names(model)
         .into_iter()
@@ -407,11 +420,17 @@ fn recalibration_params(model: &Model, case: &str) -> Vec<(String, f64)> {
 fn recal_parameter(model: &Model, name: &str, nominal: f64) -> Parameter {
     let (lo, mut hi) = recal_range(name);
     // A principal moment may not exceed the sum of the other two.
-    if let Some(part) = name.strip_prefix("part.").and_then(|r| r.strip_suffix(".inertia.zz").or_else(|| r.strip_suffix(".inertia.xx")).or_else(|| r.strip_suffix(".inertia.yy"))) {
+    if let Some(part) = name.strip_prefix("part.").and_then(|r| {
+        r.strip_suffix(".inertia.zz")
+            .or_else(|| r.strip_suffix(".inertia.xx"))
+            .or_else(|| r.strip_suffix(".inertia.yy"))
+    }) {
         let others: f64 = ["xx", "yy", "zz"]
             .iter()
             .filter(|c| !name.ends_with(*c))
-            .filter_map(|c| clonk_model::params::get(model, &format!("part.{part}.inertia.{c}")).ok())
+            .filter_map(|c| {
+                clonk_model::params::get(model, &format!("part.{part}.inertia.{c}")).ok()
+            })
             .sum();
         if others > 0.0 {
             hi = hi.min(others / nominal * (1.0 - 1e-6));
@@ -463,7 +482,11 @@ fn lm_options(opts: &Options) -> LmOptions {
 pub type Progress<'a> = dyn FnMut(&str) + 'a;
 
 /// Runs the diagnosis.
-pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) -> Result<Diagnosis> {
+pub fn diagnose(
+    input: &Input<'_>,
+    opts: &Options,
+    progress: &mut Progress<'_>,
+) -> Result<Diagnosis> {
     let model_err = |reason: String| DiagnoseError::Spec {
         item: format!("model `{}`, load case `{}`", input.model.name, input.case),
         reason,
@@ -484,7 +507,9 @@ pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) 
     let mut model = input.model.clone();
     if let Some(lc) = model.load_cases.iter_mut().find(|l| l.name == input.case) {
         lc.output_rate = Some(record.fs);
-        lc.duration = lc.duration.min(record.time[record.time.len() - 1] + 2.0 / record.fs);
+        lc.duration = lc
+            .duration
+            .min(record.time[record.time.len() - 1] + 2.0 / record.fs);
     }
     progress("simulating the nominal model");
     let nominal_sim = simulate(&model, input.case).map_err(model_err)?;
@@ -496,7 +521,8 @@ pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) 
     // Recalibration.
     let recal = recalibrate(&model, input.case, &record, opts, progress, &mut runs)?;
     for r in &recal {
-        clonk_model::params::set(&mut model, &r.name, r.value).map_err(|e| model_err(e.to_string()))?;
+        clonk_model::params::set(&mut model, &r.name, r.value)
+            .map_err(|e| model_err(e.to_string()))?;
     }
     let base_sim = simulate(&model, input.case).map_err(model_err)?;
     runs += 1;
@@ -534,9 +560,25 @@ pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) 
     // recalibration alone can move the model away from where a left-out
     // effect helps (a damping at its bound imitating a friction), so a
     // candidate is shortlisted on the better of the two.
-    let mut scored = score(&model, input.case, &record, &cands, &base_sim, &before_fit, &mut runs);
+    let mut scored = score(
+        &model,
+        input.case,
+        &record,
+        &cands,
+        &base_sim,
+        &before_fit,
+        &mut runs,
+    );
     let nominal_fit = weighted(&record, &nominal_pred, &record.fit);
-    let at_nominal = score(&nominal_model, input.case, &record, &cands, &nominal_sim, &nominal_fit, &mut runs);
+    let at_nominal = score(
+        &nominal_model,
+        input.case,
+        &record,
+        &cands,
+        &nominal_sim,
+        &nominal_fit,
+        &mut runs,
+    );
     for (s, n) in scored.iter_mut().zip(at_nominal) {
         s.score = s.score.max(n.score);
         s.sensitivity = s.sensitivity.max(n.sensitivity);
@@ -575,25 +617,51 @@ pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) 
                     && scored[i].score > 0.01
             })
             .collect();
-        progress(&format!("  screening {} element candidate(s) one by one", screen.len()));
-        let fit_now = ssr(&weighted(&record, &current_pred_screen(&current, input.case, &record, &sensor_effects, &mut runs).unwrap_or_else(|| current_pred.clone()), &record.fit)).max(f64::MIN_POSITIVE);
-        let screened: Vec<(usize, Option<f64>, usize)> = screen
+        progress(&format!(
+            "  screening {} element candidate(s) one by one",
+            screen.len()
+        ));
+        let fit_now = ssr(&weighted(
+            &record,
+            &current_pred_screen(&current, input.case, &record, &sensor_effects, &mut runs)
+                .unwrap_or_else(|| current_pred.clone()),
+            &record.fit,
+        ))
+        .max(f64::MIN_POSITIVE);
+        let screened: Vec<(usize, Option<(f64, Vec<f64>)>, usize)> = screen
             .par_iter()
             .map(|&ci| {
-                let quick = Options { max_iterations: 6, ..opts.clone() };
-                match fit_candidate(&current, input.case, &record, &cands[ci], &[], &sensor_effects, &quick) {
+                let quick = Options {
+                    max_iterations: 6,
+                    ..opts.clone()
+                };
+                match fit_candidate(
+                    &current,
+                    input.case,
+                    &record,
+                    &cands[ci],
+                    &[],
+                    &sensor_effects,
+                    &quick,
+                ) {
                     Ok(f) => {
                         let fit_ssr = ssr(&weighted(&record, &f.pred, &record.fit));
-                        (ci, Some(1.0 - fit_ssr / fit_now), f.runs)
+                        (
+                            ci,
+                            Some((1.0 - fit_ssr / fit_now, f.values.clone())),
+                            f.runs,
+                        )
                     }
                     Err(_) => (ci, None, 0),
                 }
             })
             .collect();
+        let mut starts: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
         for (ci, share, r) in screened {
             runs += r;
-            if let Some(x) = share {
+            if let Some((x, v)) = share {
                 scored[ci].score = x.clamp(0.0, 1.0);
+                starts.insert(ci, v);
             }
         }
         let shortlist = shortlist(&scored, &cands, &accepted, opts.shortlist);
@@ -601,11 +669,18 @@ pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) 
             .iter()
             .map(|&ci| {
                 progress(&format!("  fitting {}", cands[ci].label()));
+                // The joint fit starts from the screened effect size.
+                let mut c = cands[ci].clone();
+                if let Some(v) = starts.get(&ci) {
+                    for (p, x) in c.params.iter_mut().zip(v) {
+                        *p = p.clone().starting_at(*x);
+                    }
+                }
                 let f = fit_candidate(
                     &current,
                     input.case,
                     &record,
-                    &cands[ci],
+                    &c,
                     &recal,
                     &sensor_effects,
                     opts,
@@ -689,8 +764,18 @@ pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) 
         verdict.push(Finding {
             physics: c.physics.to_string(),
             location: c.location.clone(),
-            parameters: c.params.iter().zip(v).map(|(p, x)| (short(&p.name), *x)).collect(),
-            uncertainty: c.params.iter().zip(s).map(|(p, x)| (short(&p.name), *x)).collect(),
+            parameters: c
+                .params
+                .iter()
+                .zip(v)
+                .map(|(p, x)| (short(&p.name), *x))
+                .collect(),
+            uncertainty: c
+                .params
+                .iter()
+                .zip(s)
+                .map(|(p, x)| (short(&p.name), *x))
+                .collect(),
             note: format!("{} fitted", c.label()),
         });
     }
@@ -717,9 +802,16 @@ pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) 
         });
     }
     for s in &scored {
-        let c = cands.iter().find(|c| c.physics == s.physics && c.location == s.location);
+        let c = cands
+            .iter()
+            .find(|c| c.physics == s.physics && c.location == s.location);
         let physical = c.is_some_and(|c| matches!(c.effect, Effect::Element(_)));
-        if physical && s.sensitivity < SENSITIVITY_FLOOR && !verdict.iter().any(|f| f.location == s.location && f.physics == s.physics) {
+        if physical
+            && s.sensitivity < SENSITIVITY_FLOOR
+            && !verdict
+                .iter()
+                .any(|f| f.location == s.location && f.physics == s.physics)
+        {
             verdict.push(Finding {
                 physics: "not_identifiable".into(),
                 location: s.location.clone(),
@@ -741,18 +833,29 @@ pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) 
     let mut doc = clonk_model::edit::ModelText::parse(input.model_text)
         .map_err(|e| model_err(e.to_string()))?;
     let recal_final: Vec<(String, f64, f64)> = if current_fitted.is_empty() {
-        recal.iter().map(|r| (r.name.clone(), r.value, r.sigma)).collect()
+        recal
+            .iter()
+            .map(|r| (r.name.clone(), r.value, r.sigma))
+            .collect()
     } else {
         current_fitted.clone()
     };
     for (n, v, s) in &recal_final {
-        doc.set(n, *v, &format!("recalibrated by clonk diagnose from {}, ± {s:.2e} (1σ)", input.recording.source.display()))
-            .map_err(|e| model_err(e.to_string()))?;
+        doc.set(
+            n,
+            *v,
+            &format!(
+                "recalibrated by clonk diagnose from {}, ± {s:.2e} (1σ)",
+                input.recording.source.display()
+            ),
+        )
+        .map_err(|e| model_err(e.to_string()))?;
     }
     for &ci in &accepted {
         let (v, _) = &effect_values[&ci];
         if let Some(t) = catalogue::force_toml(&current, &cands[ci], v, &provenance) {
-            doc.add_force(input.case, &t).map_err(|e| model_err(e.to_string()))?;
+            doc.add_force(input.case, &t)
+                .map_err(|e| model_err(e.to_string()))?;
         }
     }
     let recalibration = recal
@@ -793,7 +896,11 @@ pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) 
         nrmse_nominal,
         noise_ratio_before: q_before,
         noise_ratio_after: q_hold,
-        noise_level: record.channels.iter().map(|c| (c.name.clone(), c.sigma)).collect(),
+        noise_level: record
+            .channels
+            .iter()
+            .map(|c| (c.name.clone(), c.sigma))
+            .collect(),
         channels,
         recalibration,
         candidates: scored,
@@ -810,7 +917,11 @@ pub fn diagnose(input: &Input<'_>, opts: &Options, progress: &mut Progress<'_>) 
         report
             .verdict
             .iter()
-            .map(|f| if f.location.is_empty() { f.physics.clone() } else { format!("{} at {}", f.physics, f.location) })
+            .map(|f| if f.location.is_empty() {
+                f.physics.clone()
+            } else {
+                format!("{} at {}", f.physics, f.location)
+            })
             .collect::<Vec<_>>()
             .join("; "),
         report.nrmse_before,
@@ -842,13 +953,18 @@ pub fn held_out_nrmse(
     let mut m = model.clone();
     if let Some(lc) = m.load_cases.iter_mut().find(|l| l.name == case) {
         lc.output_rate = Some(record.fs);
-        lc.duration = lc.duration.min(record.time[record.time.len() - 1] + 2.0 / record.fs);
+        lc.duration = lc
+            .duration
+            .min(record.time[record.time.len() - 1] + 2.0 / record.fs);
     }
     let sim = simulate(&m, case).map_err(|reason| DiagnoseError::Spec {
         item: format!("model `{}`", model.name),
         reason,
     })?;
-    Ok(nrmse(&record, &predict_channels(&sim, &record, sensor_effects)))
+    Ok(nrmse(
+        &record,
+        &predict_channels(&sim, &record, sensor_effects),
+    ))
 }
 
 fn recalibrate(
@@ -863,12 +979,12 @@ fn recalibrate(
     // Screening: drop the entries the record does not see (a 1 % change
     // moves the fitting residual by less than 0.1 noise units in norm).
     let base = Setup::new(model.clone(), case, record);
-    let r0 = base
-        .residual(&[], &record.fit)
-        .map_err(|reason| DiagnoseError::InitialEvaluation {
-            params: "nominal".into(),
-            reason,
-        })?;
+    let r0 =
+        base.residual(&[], &record.fit)
+            .map_err(|reason| DiagnoseError::InitialEvaluation {
+                params: "nominal".into(),
+                reason,
+            })?;
     let sens: Vec<f64> = all
         .par_iter()
         .map(|(n, v)| {
@@ -878,7 +994,13 @@ fn recalibrate(
             }
             let s = Setup::new(m, case, record);
             s.residual(&[], &record.fit)
-                .map(|r| r.iter().zip(&r0).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt())
+                .map(|r| {
+                    r.iter()
+                        .zip(&r0)
+                        .map(|(a, b)| (a - b).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+                })
                 .unwrap_or(0.0)
         })
         .collect();
@@ -895,11 +1017,17 @@ fn recalibrate(
     progress(&format!(
         "recalibrating {} of the model's own entries: {}",
         keep.len(),
-        keep.iter().map(|k| k.0.as_str()).collect::<Vec<_>>().join(", ")
+        keep.iter()
+            .map(|k| k.0.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
     ));
     let mut setup = Setup::new(model.clone(), case, record);
     setup.model_params = keep.iter().map(|k| k.0.clone()).collect();
-    let params: Vec<Parameter> = keep.iter().map(|(n, v)| recal_parameter(model, n, *v)).collect();
+    let params: Vec<Parameter> = keep
+        .iter()
+        .map(|(n, v)| recal_parameter(model, n, *v))
+        .collect();
     let problem = Problem::new(params, |v: &[f64]| setup.residual(v, &record.fit));
     let fit = lsq::solve(&problem, &lm_options(opts))?;
     *runs += fit.evaluations;
@@ -963,8 +1091,19 @@ fn score(
                     // parameter's sign) removes nothing for a positive
                     // parameter.
                     let alpha = if jj > 0.0 { -jr / jj } else { 0.0 };
-                    let signed_ok = alpha > 0.0 || matches!(c.effect, Effect::Sensor { kind: SensorEffect::Offset | SensorEffect::Gain, .. });
-                    let gain = if signed_ok && jj > 0.0 { jr * jr / jj } else { 0.0 };
+                    let signed_ok = alpha > 0.0
+                        || matches!(
+                            c.effect,
+                            Effect::Sensor {
+                                kind: SensorEffect::Offset | SensorEffect::Gain,
+                                ..
+                            }
+                        );
+                    let gain = if signed_ok && jj > 0.0 {
+                        jr * jr / jj
+                    } else {
+                        0.0
+                    };
                     (sens, (gain / r0_ssr).min(1.0))
                 }
             };
@@ -981,7 +1120,10 @@ fn score(
             }
         })
         .collect();
-    *runs += cands.iter().filter(|c| matches!(c.effect, Effect::Element(_))).count();
+    *runs += cands
+        .iter()
+        .filter(|c| matches!(c.effect, Effect::Element(_)))
+        .count();
     out
 }
 
@@ -1004,12 +1146,28 @@ fn current_pred_screen(
 /// accepted, at most one per (physics, location).
 fn shortlist(scored: &[Scored], cands: &[Candidate], accepted: &[usize], n: usize) -> Vec<usize> {
     let mut order: Vec<usize> = (0..cands.len())
-        .filter(|i| !accepted.contains(i) && scored[*i].sensitivity >= SENSITIVITY_FLOOR && scored[*i].score > 0.01)
-        .filter(|i| !accepted.iter().any(|a| cands[*a].location == cands[*i].location && cands[*a].physics == cands[*i].physics))
+        .filter(|i| {
+            !accepted.contains(i)
+                && scored[*i].sensitivity >= SENSITIVITY_FLOOR
+                && scored[*i].score > 0.01
+        })
+        .filter(|i| {
+            !accepted.iter().any(|a| {
+                cands[*a].location == cands[*i].location && cands[*a].physics == cands[*i].physics
+            })
+        })
         .collect();
     order.sort_by(|a, b| scored[*b].score.total_cmp(&scored[*a].score));
-    let elements = order.iter().copied().filter(|i| matches!(cands[*i].effect, Effect::Element(_))).take(n);
-    let sensors = order.iter().copied().filter(|i| matches!(cands[*i].effect, Effect::Sensor { .. })).take(n);
+    let elements = order
+        .iter()
+        .copied()
+        .filter(|i| matches!(cands[*i].effect, Effect::Element(_)))
+        .take(n);
+    let sensors = order
+        .iter()
+        .copied()
+        .filter(|i| matches!(cands[*i].effect, Effect::Sensor { .. }))
+        .take(n);
     elements.chain(sensors).collect()
 }
 

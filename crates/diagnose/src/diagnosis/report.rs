@@ -57,8 +57,13 @@ pub(super) fn residual_map(record: &Record, pred: &[Vec<f64>], windows: usize) -
     let mut out = Vec::new();
     for (c, p) in record.channels.iter().zip(pred) {
         for w in 0..windows {
-            let (a, b) = (w * n / windows, ((w + 1) * n / windows).max(w * n / windows + 1).min(n));
-            let s: f64 = (a..b).map(|i| ((p[i] - c.measured[i]) / c.sigma).powi(2)).sum();
+            let (a, b) = (
+                w * n / windows,
+                ((w + 1) * n / windows).max(w * n / windows + 1).min(n),
+            );
+            let s: f64 = (a..b)
+                .map(|i| ((p[i] - c.measured[i]) / c.sigma).powi(2))
+                .sum();
             out.push(MapCell {
                 channel: c.name.clone(),
                 t0: record.time[a],
@@ -77,7 +82,11 @@ pub(super) fn worst_channel(record: &Record, pred: &[Vec<f64>]) -> String {
         .iter()
         .zip(pred)
         .map(|(c, p)| {
-            let s: f64 = record.held.iter().map(|&i| ((p[i] - c.measured[i]) / c.sigma).powi(2)).sum();
+            let s: f64 = record
+                .held
+                .iter()
+                .map(|&i| ((p[i] - c.measured[i]) / c.sigma).powi(2))
+                .sum();
             (c.name.clone(), s)
         })
         .max_by(|a, b| a.1.total_cmp(&b.1))
@@ -93,7 +102,9 @@ fn mean(x: &[f64]) -> f64 {
 fn envelope(t: &[f64], x: &[f64]) -> Vec<(f64, f64)> {
     let m = mean(x);
     let a: Vec<f64> = x.iter().map(|v| (v - m).abs()).collect();
-    let imax = (0..a.len()).max_by(|&i, &j| a[i].total_cmp(&a[j])).unwrap_or(0);
+    let imax = (0..a.len())
+        .max_by(|&i, &j| a[i].total_cmp(&a[j]))
+        .unwrap_or(0);
     (imax.max(1)..a.len().saturating_sub(1))
         .filter(|&i| a[i] > a[i - 1] && a[i] >= a[i + 1])
         .map(|i| (t[i], a[i]))
@@ -156,7 +167,9 @@ pub(super) fn evidence(record: &Record, pred: &[Vec<f64>]) -> Vec<String> {
                     .map(|i| (p[i - lag] - mp) * (c.measured[i] - mm))
                     .sum::<f64>()
             };
-            let best = (0..=max_lag).max_by(|&a, &b| corr(a).total_cmp(&corr(b))).unwrap_or(0);
+            let best = (0..=max_lag)
+                .max_by(|&a, &b| corr(a).total_cmp(&corr(b)))
+                .unwrap_or(0);
             if best > 0 {
                 out.push(format!(
                     "`{}`: the record lags the prediction by {} sample(s) ({:.3e} s) at best correlation",
@@ -168,7 +181,10 @@ pub(super) fn evidence(record: &Record, pred: &[Vec<f64>]) -> Vec<String> {
         }
         // Envelope decay law of the recorded channel after its largest peak.
         let env = envelope(&record.time, &c.measured);
-        let env: Vec<(f64, f64)> = env.into_iter().filter(|(_, a)| *a > 5.0 * c.sigma).collect();
+        let env: Vec<(f64, f64)> = env
+            .into_iter()
+            .filter(|(_, a)| *a > 5.0 * c.sigma)
+            .collect();
         if env.len() >= 6 {
             let (_, b_lin, ssr_lin) = line(&env);
             let logs: Vec<(f64, f64)> = env.iter().map(|(t, a)| (*t, a.ln())).collect();
@@ -222,7 +238,13 @@ fn finite_range(xs: &[&[f64]]) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-fn polyline(t: &[f64], y: &[f64], map: &dyn Fn(f64, f64) -> (f64, f64), colour: &str, width: f64) -> String {
+fn polyline(
+    t: &[f64],
+    y: &[f64],
+    map: &dyn Fn(f64, f64) -> (f64, f64),
+    colour: &str,
+    width: f64,
+) -> String {
     let mut pts = String::new();
     for (a, b) in t.iter().zip(y) {
         if b.is_finite() {
@@ -230,7 +252,9 @@ fn polyline(t: &[f64], y: &[f64], map: &dyn Fn(f64, f64) -> (f64, f64), colour: 
             let _ = write!(pts, "{x:.1},{y:.1} ");
         }
     }
-    format!("<polyline fill=\"none\" stroke=\"{colour}\" stroke-width=\"{width}\" points=\"{pts}\"/>")
+    format!(
+        "<polyline fill=\"none\" stroke=\"{colour}\" stroke-width=\"{width}\" points=\"{pts}\"/>"
+    )
 }
 
 fn svg_channel(c: &Curves) -> String {
@@ -245,11 +269,21 @@ fn svg_channel(c: &Curves) -> String {
         )
     };
     let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" role=\"img\" aria-label=\"{}\">", esc(&c.channel));
-    let _ = write!(s, "<rect x=\"{l}\" y=\"{tp}\" width=\"{}\" height=\"{}\" fill=\"#fafafa\" stroke=\"#999\"/>", w - l - r, h - tp - b);
+    let _ = write!(
+        s,
+        "<rect x=\"{l}\" y=\"{tp}\" width=\"{}\" height=\"{}\" fill=\"#fafafa\" stroke=\"#999\"/>",
+        w - l - r,
+        h - tp - b
+    );
     for [a, z] in &c.held {
         let (xa, _) = map(*a, y0);
         let (xz, _) = map(*z, y0);
-        let _ = write!(s, "<rect x=\"{xa:.1}\" y=\"{tp}\" width=\"{:.1}\" height=\"{}\" fill=\"#eef3ff\"/>", (xz - xa).max(0.0), h - tp - b);
+        let _ = write!(
+            s,
+            "<rect x=\"{xa:.1}\" y=\"{tp}\" width=\"{:.1}\" height=\"{}\" fill=\"#eef3ff\"/>",
+            (xz - xa).max(0.0),
+            h - tp - b
+        );
     }
     s.push_str(&polyline(&c.time, &c.measured, &map, "#222", 1.2));
     s.push_str(&polyline(&c.time, &c.before, &map, "#d62728", 1.0));
@@ -258,8 +292,19 @@ fn svg_channel(c: &Curves) -> String {
         let f = k as f64 / 4.0;
         let (x, _) = map(t0 + f * (t1 - t0), y0);
         let (_, y) = map(t0, y0 + f * (y1 - y0));
-        let _ = write!(s, "<text x=\"{x:.1}\" y=\"{}\" font-size=\"11\" text-anchor=\"middle\">{:.3}</text>", h - 10.0, t0 + f * (t1 - t0));
-        let _ = write!(s, "<text x=\"{}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"end\">{:.3e}</text>", l - 4.0, y + 4.0, y0 + f * (y1 - y0));
+        let _ = write!(
+            s,
+            "<text x=\"{x:.1}\" y=\"{}\" font-size=\"11\" text-anchor=\"middle\">{:.3}</text>",
+            h - 10.0,
+            t0 + f * (t1 - t0)
+        );
+        let _ = write!(
+            s,
+            "<text x=\"{}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"end\">{:.3e}</text>",
+            l - 4.0,
+            y + 4.0,
+            y0 + f * (y1 - y0)
+        );
     }
     let _ = write!(s, "<text x=\"{}\" y=\"14\" font-size=\"12\">{} [{}] — black: recording, red: recalibrated model, green: with the diagnosed effects; shaded: held out; time in s</text>", l, esc(&c.channel), esc(&c.unit));
     s.push_str("</svg>");
@@ -280,7 +325,13 @@ fn svg_map(map: &[MapCell]) -> String {
     let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" role=\"img\" aria-label=\"residual map\">");
     for (k, name) in channels.iter().enumerate() {
         let y = 10.0 + k as f64 * ch;
-        let _ = write!(s, "<text x=\"{}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"end\">{}</text>", l - 6.0, y + 15.0, esc(name));
+        let _ = write!(
+            s,
+            "<text x=\"{}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"end\">{}</text>",
+            l - 6.0,
+            y + 15.0,
+            esc(name)
+        );
         for (j, cell) in map.iter().filter(|c| c.channel == *name).enumerate() {
             // 1× noise white, 10× and above full red.
             let f = ((cell.rms.max(1.0)).log10()).clamp(0.0, 1.0);
@@ -297,7 +348,13 @@ fn svg_map(map: &[MapCell]) -> String {
 /// the residual map.
 pub fn html(report: &Report, curves: &[Curves]) -> String {
     let mut s = String::from("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>clonk diagnose</title><style>body{font-family:sans-serif;max-width:920px;margin:1em auto;color:#222}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px;font-size:13px}th{background:#f0f0f0}.v{font-size:18px;font-weight:bold}</style></head><body>\n");
-    let _ = write!(s, "<h1>Diagnosis of {} (case {})</h1><p>Recording: {}</p>", esc(&report.model), esc(&report.case), esc(&report.recording));
+    let _ = write!(
+        s,
+        "<h1>Diagnosis of {} (case {})</h1><p>Recording: {}</p>",
+        esc(&report.model),
+        esc(&report.case),
+        esc(&report.recording)
+    );
     s.push_str("<h2>Verdict</h2><ul>");
     for f in &report.verdict {
         let params: Vec<String> = f
@@ -308,7 +365,18 @@ pub fn html(report: &Report, curves: &[Curves]) -> String {
                 format!("{} = {v:.4e} ± {sd:.1e}", esc(k))
             })
             .collect();
-        let _ = write!(s, "<li><span class=\"v\">{}</span> {} {}<br><small>{}</small></li>", esc(&f.physics), if f.location.is_empty() { String::new() } else { format!("at <b>{}</b>", esc(&f.location)) }, params.join(", "), esc(&f.note));
+        let _ = write!(
+            s,
+            "<li><span class=\"v\">{}</span> {} {}<br><small>{}</small></li>",
+            esc(&f.physics),
+            if f.location.is_empty() {
+                String::new()
+            } else {
+                format!("at <b>{}</b>", esc(&f.location))
+            },
+            params.join(", "),
+            esc(&f.note)
+        );
     }
     s.push_str("</ul>");
     let _ = write!(s, "<p>Held-out NRMSE: nominal {:.4}, recalibrated {:.4}, with the diagnosed effects {:.4} (residual {:.2}× → {:.2}× the noise). Compared over {:.3}–{:.3} s; held out: {}; {} model runs.</p>", report.nrmse_nominal, report.nrmse_before, report.nrmse_after, report.noise_ratio_before, report.noise_ratio_after, report.span[0], report.span[1], report.held_out_windows.iter().map(|w| format!("{:.3}–{:.3} s", w[0], w[1])).collect::<Vec<_>>().join(", "), report.model_runs);
@@ -331,14 +399,29 @@ pub fn html(report: &Report, curves: &[Curves]) -> String {
     }
     s.push_str("</table><h2>Recalibration</h2><table><tr><th>parameter</th><th>nominal</th><th>recalibrated</th><th>σ</th></tr>");
     for r in &report.recalibration {
-        let _ = write!(s, "<tr><td>{}</td><td>{:.5e}</td><td>{:.5e}</td><td>{:.1e}</td></tr>", esc(&r.name), r.nominal, r.value, r.sigma);
+        let _ = write!(
+            s,
+            "<tr><td>{}</td><td>{:.5e}</td><td>{:.5e}</td><td>{:.1e}</td></tr>",
+            esc(&r.name),
+            r.nominal,
+            r.value,
+            r.sigma
+        );
     }
     s.push_str("</table>");
     if !report.ignored_channels.is_empty() {
-        let _ = write!(s, "<p>Recording channels that name no sensor (ignored): {}</p>", esc(&report.ignored_channels.join(", ")));
+        let _ = write!(
+            s,
+            "<p>Recording channels that name no sensor (ignored): {}</p>",
+            esc(&report.ignored_channels.join(", "))
+        );
     }
     if !report.unrecorded_sensors.is_empty() {
-        let _ = write!(s, "<p>Model sensors not in the recording: {}</p>", esc(&report.unrecorded_sensors.join(", ")));
+        let _ = write!(
+            s,
+            "<p>Model sensors not in the recording: {}</p>",
+            esc(&report.unrecorded_sensors.join(", "))
+        );
     }
     s.push_str("</body></html>\n");
     s
