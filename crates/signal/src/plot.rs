@@ -81,8 +81,20 @@ fn plot_err(file: &Path, reason: impl std::fmt::Display) -> SignalError {
     }
 }
 
+/// Largest magnitude an axis end may take: spans up to 2·AXIS_LIMIT and
+/// their 5 % pads stay finite, so that plotters' tick arithmetic never sees
+/// an infinite or NaN range (a channel at ±1e308 would otherwise give
+/// `hi - lo = inf`).
+const AXIS_LIMIT: f64 = f64::MAX / 8.0;
+
+/// Most decades a log axis spans (below its top).
+const LOG_DECADES: i32 = 200;
+
 /// Axis range over finite values (positive ones on a log axis), padded by
-/// 5 % on linear axes.
+/// 5 % on linear axes. The ends are clamped to ±[`AXIS_LIMIT`] (log: to
+/// [f64::MIN_POSITIVE, AXIS_LIMIT], at most [`LOG_DECADES`] decades) and a range that is empty, or narrower
+/// than the rounding of its ends, is widened, so that the result is always
+/// a finite span `lo < hi`.
 fn range(values: impl Iterator<Item = f64>, log: bool) -> Option<(f64, f64)> {
     let (lo, hi) = values
         .filter(|v| v.is_finite() && (!log || *v > 0.0))
@@ -93,14 +105,28 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> Option<(f64, f64)> {
         return None;
     }
     if log {
+        let (lo, hi) = (
+            lo.clamp(f64::MIN_POSITIVE, AXIS_LIMIT),
+            hi.clamp(f64::MIN_POSITIVE, AXIS_LIMIT),
+        );
         let (lo, hi) = if hi / lo < 10.0 {
             (lo / 2.0, hi * 2.0)
         } else {
             (lo, hi)
         };
-        return Some((lo, hi));
+        // At most LOG_DECADES decades below the top: plotters' log axis
+        // works with hi / lo, which overflows to inf past ~308 decades
+        // (measured: 1e-1..1e308 never returned).
+        let (lo, hi) = (lo.max(f64::MIN_POSITIVE), hi.min(2.0 * AXIS_LIMIT));
+        return Some((lo.max(hi * 10f64.powi(-LOG_DECADES)), hi));
     }
-    let pad = if hi > lo {
+    let (lo, hi) = (
+        lo.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+        hi.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+    );
+    // All equal, or equal to within the rounding of the ends: half the
+    // magnitude (at least 1) either side.
+    let pad = if hi - lo > 1e-12 * lo.abs().max(hi.abs()) {
         0.05 * (hi - lo)
     } else {
         0.5 * lo.abs().max(1.0)
@@ -527,7 +553,17 @@ pub fn heatmap_png(
                 .cloned()
                 .filter(|v| v.is_finite())
                 .fold(f64::INFINITY, f64::min);
-            (min, if max > min { max } else { min + 1.0 }, cells.clone())
+            // Finite colour-bar span even for ±1e308 or all-equal cells.
+            let (lo, hi) = (
+                min.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+                max.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+            );
+            let hi = if hi - lo > 1e-12 * lo.abs().max(hi.abs()) {
+                hi
+            } else {
+                lo + lo.abs().max(1.0)
+            };
+            (lo, hi, cells.clone())
         }
         HeatScale::Decibel { power, range_db } => {
             if max <= 0.0 || range_db.is_nan() || range_db <= 0.0 {

@@ -67,7 +67,8 @@ fn slug(s: &str) -> String {
 /// uniformly sampled recording, written to `out/spectra.h5` (run-file
 /// layout plus `/spectra/<channel>/…`, docs/hdf5-schema.md) with plots
 /// `time_history.png`, `psd_<unit>.png` (one per unit: series of different
-/// units never share axes) and `spectrogram_<channel>.png`.
+/// units never share axes) and `spectrogram_<channel>.png` (file stems from
+/// [`clonk_h5::unique_file_stems`], so that no two channels share a file).
 pub fn write_spectra(rec: &Recording, cfg: &SpectraConfig, out: &Path) -> Result<SpectraOutput> {
     let fs = rec.fs.ok_or_else(|| {
         invalid(
@@ -116,8 +117,12 @@ pub fn write_spectra(rec: &Recording, cfg: &SpectraConfig, out: &Path) -> Result
     time_history_png(&th, rec, &names, &rec.source.display().to_string())?;
     plots.push(th);
 
+    // File stems of the spectrograms: the channel names, kept as they are
+    // where usable and made distinct (`a.b` and `a_b` must not share a PNG).
+    let stems =
+        clonk_h5::unique_file_stems(&chans.iter().map(|c| c.name.as_str()).collect::<Vec<_>>());
     let mut psds = Vec::new();
-    for c in &chans {
+    for (c, stem) in chans.iter().zip(&stems) {
         let g = format!("spectra/{}", c.name);
         let psd = welch_psd(&c.values, fs, &welch)?;
         let b = psd.freq.len();
@@ -193,7 +198,7 @@ pub fn write_spectra(rec: &Recording, cfg: &SpectraConfig, out: &Path) -> Result
                 &c.unit,
                 "STFT peak amplitude, Hann window, frames × bins",
             )?;
-            let path = out.join(format!("spectrogram_{}.png", slug(&c.name)));
+            let path = out.join(format!("spectrogram_{stem}.png"));
             let spec = PlotSpec::new(
                 &format!(
                     "Spectrogram of {} (Hann {sg_len}, hop {})",
@@ -228,7 +233,11 @@ pub fn write_spectra(rec: &Recording, cfg: &SpectraConfig, out: &Path) -> Result
     units.dedup();
     units.sort_unstable();
     units.dedup();
-    for unit in units {
+    // Units are slugged (`m/s` → `m_s`) and then made distinct (`m.s` and
+    // `m/s` both slug to `m_s`).
+    let unit_stems =
+        clonk_h5::unique_file_stems(&units.iter().map(|u| slug(u)).collect::<Vec<_>>());
+    for (unit, stem) in units.into_iter().zip(&unit_stems) {
         let series: Vec<Series> = psds
             .iter()
             .filter(|(c, _)| c.unit == unit)
@@ -245,7 +254,7 @@ pub fn write_spectra(rec: &Recording, cfg: &SpectraConfig, out: &Path) -> Result
         );
         spec.log_x = cfg.log_frequency;
         spec.log_y = true;
-        let path = out.join(format!("psd_{}.png", slug(unit)));
+        let path = out.join(format!("psd_{stem}.png"));
         line_plot_png(&path, &spec, &series)?;
         plots.push(path);
     }

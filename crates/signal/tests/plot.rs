@@ -315,3 +315,81 @@ fn spectrogram_and_scalogram_heat_maps() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Run `f` on a thread and fail if it has not returned within `secs`.
+fn within<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(secs))
+        .expect("the plot did not return in time (hang) or panicked")
+}
+
+// Reference: issue 20. A channel whose values reach ±1e308 (hi − lo
+// overflows to inf) or are all equal (zero span) used to give the plotter
+// an infinite or empty axis range. Each such channel must now plot, as a
+// time history, a line plot (linear and log) and a linear heat map, in well under the 60 s bound (a plot
+// takes ~0.1 s), with no panic (a panic fails `within`) and a PNG of the
+// requested size on disk.
+#[test]
+fn extreme_and_constant_channels_plot_in_bounded_time() {
+    let dir = scratch("extreme");
+    let cases: Vec<(&str, Vec<f64>)> = vec![
+        ("huge", vec![1e308, -1e308, 1e308, -1e308, 0.0, f64::MAX]),
+        ("constant", vec![2.5; 6]),
+        ("constant_huge", vec![1e308; 6]),
+        ("zero", vec![0.0; 6]),
+        ("tiny_span", vec![1e10, 1e10 + 1e-6, 1e10, 1e10, 1e10, 1e10]),
+    ];
+    for (name, values) in cases {
+        let text: String = std::iter::once(format!("time_s,{name}\n"))
+            .chain(
+                values
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| format!("{},{v:e}\n", i as f64 * 0.01)),
+            )
+            .collect();
+        let rec =
+            Recording::from_csv_str(&text, Path::new("x.csv"), &CsvOptions::default()).unwrap();
+        assert_eq!(rec.channels[0].values, values, "{name}");
+        let th = dir.join(format!("th_{name}.png"));
+        let lp = dir.join(format!("lp_{name}.png"));
+        let hm = dir.join(format!("hm_{name}.png"));
+        let (th2, lp2, hm2) = (th.clone(), lp.clone(), hm.clone());
+        within(60, move || {
+            time_history_png(&th2, &rec, &[rec.channels[0].name.as_str()], "extreme").unwrap();
+            let c = &rec.channels[0];
+            let spec = PlotSpec::new("extreme", "time [s]", "value");
+            let s = Series {
+                label: &c.name,
+                x: &rec.time,
+                y: &c.values,
+            };
+            line_plot_png(&lp2, &spec, &[s]).unwrap();
+            let mut log = PlotSpec::new("extreme, log", "time [s]", "value");
+            log.log_y = true;
+            let positive: Vec<f64> = c.values.iter().map(|v| v.abs().max(1e-300)).collect();
+            let s = Series {
+                label: &c.name,
+                x: &rec.time,
+                y: &positive,
+            };
+            line_plot_png(&lp2, &log, &[s]).unwrap();
+            // The channel as a 2 × 3 grid on a linear colour scale.
+            let grid = Grid {
+                x: &[0.0, 1.0],
+                y: &[10.0, 20.0, 30.0],
+                values: &c.values,
+                layout: GridLayout::XMajor,
+            };
+            let spec = PlotSpec::new("extreme grid", "time [s]", "frequency [Hz]");
+            heatmap_png(&hm2, &spec, &grid, HeatScale::Linear, "value").unwrap();
+        });
+        assert_eq!(decode(&hm).0, 1200, "{name}");
+        assert_eq!(decode(&lp).0, 1200, "{name}");
+        assert!(decode(&th).1 >= 400, "{name}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -79,3 +79,38 @@ fn write_spectra_end_to_end() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+// Reference: issue 20. Channels `a.b` and `a_b` (both valid names) used to
+// slug to the same `spectrogram_a_b.png`, the second overwriting the
+// first. Each channel now has its own file, named by clonk_h5's
+// unique_file_stems (names kept as written when usable), and every file
+// listed exists.
+#[test]
+fn channels_that_slug_alike_get_their_own_spectrograms() {
+    let text: String = std::iter::once("time_s,a.b,a_b\n".to_string())
+        .chain((0..256).map(|i| format!("{},{},{}\n", i as f64 / 100.0, i % 7, i % 5)))
+        .collect();
+    let rec =
+        Recording::from_csv_str(&text, Path::new("dots.csv"), &CsvOptions::default()).unwrap();
+    let dir = std::env::temp_dir().join(format!("clonk_signal_stems_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = write_spectra(&rec, &SpectraConfig::default(), &dir).unwrap();
+    let names: Vec<String> = out
+        .plots
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        vec![
+            "time_history.png",
+            "spectrogram_a.b.png",
+            "spectrogram_a_b.png",
+            "psd_unknown.png"
+        ]
+    );
+    for p in &out.plots {
+        assert!(p.exists(), "{}", p.display());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
