@@ -31,6 +31,20 @@ pub enum SignalError {
         offset: u64,
         reason: String,
     },
+    /// A recording's samples are unusable at a place that has no line
+    /// (an HDF5 dataset and sample, a binary UFF dataset and point): the
+    /// place names the object and sample, the reason the defect.
+    #[error("{}: {place}: {reason}", file.display())]
+    Data {
+        file: PathBuf,
+        place: String,
+        reason: String,
+    },
+    /// A file is readable in its format but holds no recording layout this
+    /// crate knows (e.g. HDF5 without a `time` dataset); the reason names
+    /// what was found.
+    #[error("{}: {reason}", file.display())]
+    Layout { file: PathBuf, reason: String },
     /// A recording has no channel of the requested name.
     #[error("{}: no channel {name:?}; channels: {}", file.display(), available.join(", "))]
     UnknownChannel {

@@ -1,6 +1,9 @@
-//! Recordings: CSV (with malformed-file messages), WAV, UFF58, HDF5, and
-//! the real recordings in shared/data/real.
+//! Recordings: CSV (with malformed-file messages, commented headers, units
+//! rows, sidecar unit tables), WAV, UFF58 and 58b, clonk and plain HDF5,
+//! validation of what users bring, resampling, and the real recordings in
+//! shared/data/real.
 
+use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use clonk_h5::{FileKind, H5File};
@@ -101,7 +104,7 @@ fn csv_malformed_files_are_named_precisely() {
         ),
         (
             "time,x\n0,1\n0,2\n",
-            "bad.csv:3:1: time 0 s does not increase (previous 0 s)",
+            "bad.csv:3:1: time 0 s repeats the previous stamp",
         ),
         (
             "time,x,x\n0,1,2\n",
@@ -332,4 +335,372 @@ fn recording_through_hdf5() {
     assert_eq!(back.fs, r.fs);
     H5File::read_kind(&path, FileKind::Run).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+// Reference: numpy.savetxt's documented defaults (fmt '%.18e', comments
+// '# ', the header written as a comment line, a newline in the header
+// giving a second comment line), and the unit table of recording.rs: the
+// values are exact decimal fractions scaled by their SI factor, so the
+// comparison is `==` on the same expression.
+#[test]
+fn csv_commented_header_and_units_row() {
+    let o = CsvOptions::default();
+    // np.savetxt(f, a, delimiter=",", header="time,torque_Nm,speed [rpm]")
+    let numpy = "# time,torque_Nm,speed [rpm]\n\
+                 0.000000000000000000e+00,1.500000000000000000e+00,6.000000000000000000e+02\n\
+                 1.000000000000000021e-03,-2.250000000000000000e+00,1.200000000000000000e+03\n";
+    let r = Recording::from_csv_str(numpy, &p("np.csv"), &o).unwrap();
+    assert_eq!(r.time, vec![0.0, 1e-3]);
+    assert_eq!(r.channel("torque").unwrap().values, vec![1.5, -2.25]);
+    assert_eq!(r.channel("torque").unwrap().unit, "N m");
+    assert_eq!(
+        r.channel("speed").unwrap().values,
+        vec![600.0 * (PI / 30.0), 1200.0 * (PI / 30.0)]
+    );
+    // header="time,speed,torque\ns,rpm,kNm": names, then units, both comments.
+    let numpy2 = "# time,speed,torque\n# s,rpm,kNm\n0,600,1.5\n0.5,1200,2\n";
+    let r = Recording::from_csv_str(numpy2, &p("np2.csv"), &o).unwrap();
+    assert_eq!(r.time, vec![0.0, 0.5]);
+    assert_eq!(r.channel("speed").unwrap().unit, "rad/s");
+    assert_eq!(
+        r.channel("torque").unwrap().values,
+        vec![1.5 * 1e3, 2.0 * 1e3]
+    );
+    // An ordinary comment above a real header is still only a comment.
+    let r = Recording::from_csv_str("# bench 3\ntime,x\n0,1\n1,2\n", &p("c.csv"), &o).unwrap();
+    assert_eq!(r.channel("x").unwrap().values, vec![1.0, 2.0]);
+    // Units row, plain and bracketed, below an uncommented header.
+    for (text, unit_speed) in [
+        ("time,speed,torque\ns,rad/s,N m\n0,3,1.5\n0.001,4,2\n", 1.0),
+        (
+            "time,speed,torque\n[s],[rpm],[N m]\n0,3,1.5\n0.001,4,2\n",
+            PI / 30.0,
+        ),
+        ("time;speed;torque\nms;rpm;Nm\n0;3;1.5\n1;4;2\n", PI / 30.0),
+    ] {
+        let r = Recording::from_csv_str(text, &p("u.csv"), &o).unwrap();
+        assert_eq!(r.time, vec![0.0, 0.001], "{text:?}");
+        assert_eq!(r.len(), 2, "the units row is not a sample: {text:?}");
+        assert_eq!(
+            r.channel("speed").unwrap().values,
+            vec![3.0 * unit_speed, 4.0 * unit_speed],
+            "{text:?}"
+        );
+        assert_eq!(r.channel("torque").unwrap().unit, "N m", "{text:?}");
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("clonk_signal_rec_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+// Reference: the sidecar contract (recording.rs `from_csv`): `REC.units.toml`
+// beside `REC.csv`, a TOML table `channel = "unit"`; units from the unit
+// table (kNm → N m ×1e3, rpm → rad/s ×π/30), exact products.
+#[test]
+fn csv_sidecar_unit_table() {
+    let d = scratch("sidecar");
+    let csv = d.join("run.csv");
+    std::fs::write(&csv, "time,torque,speed,raw\n0,1.5,600,7\n0.01,2,1200,8\n").unwrap();
+    std::fs::write(
+        d.join("run.units.toml"),
+        "torque = \"kNm\"\nspeed = \"rpm\"\n",
+    )
+    .unwrap();
+    let r = Recording::from_csv(&csv, &CsvOptions::default()).unwrap();
+    assert_eq!(
+        r.channel("torque").unwrap().values,
+        vec![1.5 * 1e3, 2.0 * 1e3]
+    );
+    assert_eq!(r.channel("torque").unwrap().unit, "N m");
+    assert_eq!(r.channel("speed").unwrap().values[1], 1200.0 * (PI / 30.0));
+    assert_eq!(r.channel("raw").unwrap().unit, UNIT_UNKNOWN);
+    // Read through the entry point `clonk diagnose` uses, too.
+    assert_eq!(Recording::read(&csv).unwrap(), r);
+    // A sidecar that contradicts the header, or names no column.
+    std::fs::write(&csv, "time,torque [N m]\n0,1.5\n0.01,2\n").unwrap();
+    std::fs::write(d.join("run.units.toml"), "torque = \"kNm\"\n").unwrap();
+    let e = Recording::read(&csv).unwrap_err().to_string();
+    assert!(
+        e.ends_with("run.units.toml: the sidecar gives column \"torque\" the unit \"kNm\", which contradicts \"N m\" stated before"),
+        "{e}"
+    );
+    std::fs::write(d.join("run.units.toml"), "torq = \"N m\"\n").unwrap();
+    let e = Recording::read(&csv).unwrap_err().to_string();
+    assert!(
+        e.contains("run.units.toml: names channel \"torq\", which"),
+        "{e}"
+    );
+    assert!(e.ends_with("does not have (columns: time, torque)"), "{e}");
+    std::fs::write(d.join("run.units.toml"), "torque = 3\n").unwrap();
+    let e = Recording::read(&csv).unwrap_err().to_string();
+    assert!(
+        e.ends_with("entry \"torque\" is not a string (expected `torque = \"unit\"`)"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+// Reference: issue 19's list of defects, each with the place (file, line
+// and column, or dataset and sample) and the problem. Table-driven: input
+// text → the expected message (a substring where the message goes on to
+// list the unit table).
+#[test]
+fn recording_defects_are_refused_with_their_place() {
+    let o = CsvOptions::default();
+    let cases = [
+        // repeated and non-monotonic time
+        ("time,x\n0,1\n0,2\n", "bad.csv:3:1: time 0 s repeats the previous stamp"),
+        (
+            "time,x\n0,1\n1,2\n0.5,3\n",
+            "bad.csv:4:1: time 0.5 s goes back from the previous stamp 1 s (time must increase)",
+        ),
+        // a gap: median step 1 s, one step of 2 s (> 1.5 × median)
+        (
+            "time,x\n0,1\n1,1\n2,1\n3,1\n5,1\n6,1\n",
+            "bad.csv:6:1: gap in time: step of 2 s from 3 s to 5 s is 2.0 times the median step 1 s",
+        ),
+        // NaN and inf, row and column
+        (
+            "time,x\n0,1\n1,nan\n",
+            "bad.csv:3:2: nan in column \"x\" (data row 2): values must be finite numbers",
+        ),
+        (
+            "time,x,y\n0,1,-inf\n",
+            "bad.csv:2:3: -inf in column \"y\" (data row 1): values must be finite numbers",
+        ),
+        (
+            "time,x\nNaN,1\n",
+            "bad.csv:2:1: NaN in column \"time\" (data row 1): values must be finite numbers",
+        ),
+        // text in numbers
+        (
+            "time,x\n0,1\n1,1.2.3\n",
+            "bad.csv:3:2: cannot read \"1.2.3\" as a number (column \"x\")",
+        ),
+        ("time,x\n0,1\n1,abc\n", "bad.csv:3:2: cannot read \"abc\" as a number"),
+        // rows of mismatched length
+        ("time,x\n0,1\n1,2,3\n", "bad.csv:3:3: 3 fields, the header has 2"),
+        ("time,x\n0,1\n1\n", "bad.csv:3:2: 1 fields, the header has 2"),
+        (
+            "time,x\ns,V,A\n0,1\n",
+            "bad.csv:2:3: units row has 3 fields, the header has 2",
+        ),
+        // units clonk does not convert, in the header and in a units row
+        (
+            "time,p [psi]\n0,1\n",
+            "bad.csv:1:2: unit \"psi\" of column \"p\" is not one clonk converts to SI (known: s, ms,",
+        ),
+        (
+            "time,p\ns,psi\n0,1\n",
+            "bad.csv:2:2: unit \"psi\" of column \"p\" is not one clonk converts to SI",
+        ),
+        (
+            "time,a,b\ns,rpm,m\n0,1,2\n",
+            "",
+        ),
+        (
+            "time [N m],x\n0,1\n",
+            "bad.csv:1:1: time column in \"N m\", which is not a time unit",
+        ),
+    ];
+    for (text, want) in cases {
+        let got = Recording::from_csv_str(text, &p("bad.csv"), &o);
+        if want.is_empty() {
+            got.unwrap_or_else(|e| panic!("{text:?} must read: {e}"));
+            continue;
+        }
+        let e = got.unwrap_err().to_string();
+        assert!(
+            e.starts_with(want),
+            "for input {text:?}:\n got {e}\nwant {want}"
+        );
+    }
+    // The same defects in plain HDF5 files (fixtures by h5py,
+    // tests/data/make_h5.py), named by dataset and sample.
+    let h5_cases = [
+        ("bad_length.h5", "bad_length.h5: /x: 4 samples, /time has 5"),
+        ("nan_value.h5", "nan_value.h5: /x sample 2: NaN is not a finite number"),
+        (
+            "gap.h5",
+            "gap.h5: /time sample 3: gap in time: step of 3 s from 2 s to 5 s is 3.0 times the median step 1 s",
+        ),
+        (
+            "bad_unit.h5",
+            "bad_unit.h5: /p: unit \"psi\" of /p is not one clonk converts to SI",
+        ),
+        (
+            "no_layout.h5",
+            "no_layout.h5: valid HDF5, but no recording layout clonk knows",
+        ),
+    ];
+    for (name, want) in h5_cases {
+        let e = Recording::read(&fixture(name)).unwrap_err().to_string();
+        let e = e
+            .rsplit_once("/tests/data/")
+            .map_or(e.clone(), |(_, r)| r.to_string());
+        assert!(e.starts_with(want), "{name}:\n got {e}\nwant {want}");
+    }
+}
+
+// Reference: the values written by tests/data/make_h5.py (h5py over
+// libhdf5), exact binary fractions, scaled by the SI factors of their
+// units (rpm → rad/s ×π/30, ms → s ×1e-3, mm → m ×1e-3): `==`.
+#[test]
+fn plain_hdf5_from_h5py() {
+    let r = Recording::read(&fixture("plain_root.h5")).unwrap();
+    assert_eq!(r.time, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+    assert_eq!(r.fs, Some(4.0));
+    let names: Vec<_> = r
+        .channels
+        .iter()
+        .map(|c| (c.name.as_str(), c.unit.as_str()))
+        .collect();
+    // By name (HDF5 lists members alphabetically); the string dataset
+    // `label` is not a channel.
+    assert_eq!(
+        names,
+        vec![
+            ("counts", UNIT_UNKNOWN),
+            ("speed", "rad/s"),
+            ("torque", "N m")
+        ]
+    );
+    assert_eq!(
+        r.channel("torque").unwrap().values,
+        vec![1.5, -2.25, 0.0, 3.0, 4.125]
+    );
+    assert_eq!(
+        r.channel("counts").unwrap().values,
+        vec![1.0, 2.0, 3.0, 4.0, 5.0]
+    );
+    let k = PI / 30.0;
+    assert_eq!(
+        r.channel("speed").unwrap().values,
+        vec![600.0 * k, 1200.0 * k, 1800.0 * k, 2400.0 * k, 3000.0 * k]
+    );
+    let g = Recording::read(&fixture("plain_group.h5")).unwrap();
+    assert_eq!(g.time, vec![0.0, 2.0 * 1e-3, 4.0 * 1e-3, 6.0 * 1e-3]);
+    assert_eq!(g.channel("x").unwrap().unit, "m");
+    assert_eq!(
+        g.channel("x").unwrap().values,
+        vec![0.5 * 1e-3, 1.0 * 1e-3, 1.5 * 1e-3, 2.0 * 1e-3]
+    );
+    // A valid HDF5 file of another layout: named as such, with its datasets.
+    let e = Recording::read(&fixture("no_layout.h5"))
+        .unwrap_err()
+        .to_string();
+    assert!(!e.contains("not a readable HDF5 file"), "{e}");
+    assert!(
+        e.ends_with("datasets found: /a [2, 3] f64, /g/b [3] f64"),
+        "{e}"
+    );
+}
+
+// Reference: pyuff 2.5.8 wrote the same data as binary 58b and as ASCII 58
+// (tests/data/make_uff58b.py); the values are exact in %20.11e, so both
+// must read to identical f64s, and equal the script's formulas (torque
+// list; speed (100 + 2.5 i) rpm; accel (−1)^i (i + 0.5)/4; complex
+// z = (i + 0.5) − 0.25 i j). A big-endian copy (byte order field 2, every
+// double byte-swapped) reads the same; a truncated one is refused.
+#[test]
+fn uff58b_binary_equals_ascii() {
+    let b = Recording::read(&fixture("binary_mixed.uff")).unwrap();
+    let a = Recording::read(&fixture("ascii_same.uff")).unwrap();
+    assert_eq!(b.time, a.time);
+    assert_eq!(b.channels, a.channels);
+    let t: Vec<f64> = (0..8).map(|i| 0.25 + i as f64 * 0.125).collect();
+    assert_eq!(b.time, t);
+    assert_eq!(
+        b.channel("torque").unwrap().values,
+        vec![1.5, -2.25, 0.125, 3.0, 4.125, -0.0625, 1024.5, 7.0]
+    );
+    let k = PI / 30.0;
+    let speed: Vec<f64> = (0..8).map(|i| (100.0 + 2.5 * i as f64) * k).collect();
+    assert_eq!(b.channel("speed").unwrap().values, speed);
+    let accel: Vec<f64> = (0..8)
+        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 } * (i as f64 + 0.5) / 4.0)
+        .collect();
+    assert_eq!(b.channel("accel").unwrap().values, accel);
+    assert_eq!(b.channel("accel").unwrap().unit, "m/s^2");
+    let cb = Recording::read(&fixture("complex_binary.uff")).unwrap();
+    let ca = Recording::read(&fixture("complex_ascii.uff")).unwrap();
+    assert_eq!(cb.channels, ca.channels);
+    let re: Vec<f64> = (0..8).map(|i| i as f64 + 0.5).collect();
+    let im: Vec<f64> = (0..8).map(|i| -0.25 * i as f64).collect();
+    assert_eq!(cb.channel("volts.re").unwrap().values, re);
+    assert_eq!(cb.channel("volts.im").unwrap().values, im);
+    // Big endian: flip the byte-order field and every double of dataset 1.
+    let mut bytes = std::fs::read(fixture("binary_mixed.uff")).unwrap();
+    let nl: Vec<usize> = bytes
+        .iter()
+        .enumerate()
+        .filter(|(_, &c)| c == b'\n')
+        .map(|(i, _)| i)
+        .collect();
+    let id_line = nl[0] + 1; // `    58b     1     2 ...`
+    assert_eq!(&bytes[id_line..id_line + 13], b"    58b     1");
+    bytes[id_line + 12] = b'2';
+    let data = nl[12] + 1; // after the -1, ID and 11 header lines
+    for c in bytes[data..data + 64].chunks_mut(8) {
+        c.reverse();
+    }
+    let be = Recording::from_uff58_bytes(&bytes, &p("be.uff")).unwrap();
+    assert_eq!(be.channels, b.channels);
+    // Cut inside the binary data of the first dataset.
+    let e = Recording::from_uff58_bytes(&bytes[..data + 40], &p("cut.uff"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "cut.uff: dataset 58b at line 2 (\"torque\"): file ends inside the binary data: 8 points need 64 bytes, 40 remain"
+    );
+}
+
+// Reference: linear interpolation is exact (to rounding) for a linear
+// signal, and for f = sin(2π·5 t) sampled at h = 1 ms its error is at
+// most h²/8 · max|f''| = h²/8 · (2π·5)² = 1.23e-4 (the interpolation
+// remainder bound). Instants outside the span are refused.
+#[test]
+fn resample_to_interpolates_and_refuses_extrapolation() {
+    let w = 2.0 * PI * 5.0;
+    let text: String = std::iter::once("time,lin,sine\n".to_string())
+        .chain((0..=1000).map(|i| {
+            let t = i as f64 * 1e-3;
+            format!("{t},{},{}\n", 3.0 * t + 2.0, (w * t).sin())
+        }))
+        .collect();
+    let r = Recording::from_csv_str(&text, &p("s.csv"), &CsvOptions::default()).unwrap();
+    let at: Vec<f64> = (0..997).map(|k| 0.0003 + k as f64 * 0.001_002_7).collect();
+    let mut at = at;
+    at.push(0.0);
+    at.push(r.time[1000]);
+    let v = r.resample_to(&at).unwrap();
+    assert_eq!(v.len(), 2);
+    let bound = 1e-6 * 1e-6 / 8.0 * 1e6 * w * w; // h²/8 · w², h = 1e-3
+    let (mut lin, mut sine) = (0.0f64, 0.0f64);
+    for (k, &t) in at.iter().enumerate() {
+        lin = lin.max((v[0][k] - (3.0 * t + 2.0)).abs());
+        sine = sine.max((v[1][k] - (w * t).sin()).abs());
+    }
+    println!("resample: linear error {lin:.1e}, sine error {sine:.2e} (bound {bound:.2e})");
+    assert!(lin < 1e-12, "{lin}");
+    assert!(sine <= bound * (1.0 + 1e-9), "{sine} > {bound}");
+    assert!(
+        sine > 0.1 * bound,
+        "a sine between samples must show interpolation error"
+    );
+    // Samples themselves come back exactly.
+    assert_eq!(v[1][997], r.channels[1].values[0]);
+    assert_eq!(v[1][998], r.channels[1].values[1000]);
+    let e = r.resample_to(&[0.5, 1.0001]).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "resample_to: instant 1 (1.0001 s) lies outside s.csv (0 s to 1 s); extrapolation is refused"
+    );
+    assert!(r.resample_to(&[-1e-9]).is_err());
+    assert!(r.resample_to(&[f64::NAN]).is_err());
 }
