@@ -98,6 +98,28 @@ impl H5File {
 
     /// Parse HDF5 bytes; `path` only names the source in errors.
     pub fn from_bytes(bytes: Vec<u8>, path: &Path) -> Result<Self> {
+        Self::parse(bytes, path, None)
+    }
+
+    /// Read any HDF5 file, verifying every checksum, keeping what lies in
+    /// the clonk subset and skipping the rest: datasets of rank 0 or above
+    /// 2, datatypes other than numbers and strings, attributes of other
+    /// types. Returns the tree and one line per skipped object
+    /// (`/path: reason`). For files other tools wrote (h5py recordings
+    /// with a scalar `fs` dataset or a boolean attribute), where refusing
+    /// the whole file for one such object would help no one.
+    pub fn read_lenient(path: &Path) -> Result<(Self, Vec<String>)> {
+        let bytes = std::fs::read(path).map_err(|source| H5Error::Io {
+            file: path.to_path_buf(),
+            action: "read",
+            source,
+        })?;
+        let mut skipped = Vec::new();
+        let f = Self::parse(bytes, path, Some(&mut skipped))?;
+        Ok((f, skipped))
+    }
+
+    fn parse(bytes: Vec<u8>, path: &Path, skipped: Option<&mut Vec<String>>) -> Result<Self> {
         let file_err = |reason: String| H5Error::File {
             file: path.to_path_buf(),
             reason,
@@ -105,7 +127,8 @@ impl H5File {
         check_superblock(&bytes).map_err(file_err)?;
         let file = hdf5_pure::File::from_bytes(bytes).map_err(|e| file_err(e.to_string()))?;
         let root = file.root();
-        let g = read_group(&root, "", path)?;
+        let mut skip = skipped;
+        let g = read_group(&root, "", path, &mut skip)?;
         Ok(Self { root: g })
     }
 }
@@ -276,10 +299,15 @@ fn fill_group(gb: &mut GroupBuilder, g: &Group, path: &str) -> Result<()> {
     Ok(())
 }
 
+/// Where objects outside the clonk subset are listed instead of refused
+/// ([`H5File::read_lenient`]); `None`: refuse them.
+type Skipped<'a> = Option<&'a mut Vec<String>>;
+
 fn read_attrs(
     map: std::result::Result<std::collections::HashMap<String, AttrValue>, hdf5_pure::Error>,
     object: &str,
     file: &Path,
+    skipped: &mut Skipped<'_>,
 ) -> Result<BTreeMap<String, Attr>> {
     let obj_err = |reason: String| H5Error::Object {
         file: file.to_path_buf(),
@@ -289,18 +317,30 @@ fn read_attrs(
     let map = map.map_err(|e| obj_err(format!("attributes unreadable: {e}")))?;
     let mut out = BTreeMap::new();
     for (k, v) in &map {
-        let a = attr_from_h5(v).ok_or_else(|| {
-            obj_err(format!(
+        let Some(a) = attr_from_h5(v) else {
+            let reason = format!(
                 "attribute {k:?} has type {} outside the clonk subset",
                 v.type_name()
-            ))
-        })?;
+            );
+            match skipped {
+                Some(list) => {
+                    list.push(format!("{object}: {reason}"));
+                    continue;
+                }
+                None => return Err(obj_err(reason)),
+            }
+        };
         out.insert(k.clone(), a);
     }
     Ok(out)
 }
 
-fn read_group(g: &hdf5_pure::Group, prefix: &str, file: &Path) -> Result<Group> {
+fn read_group(
+    g: &hdf5_pure::Group,
+    prefix: &str,
+    file: &Path,
+    skipped: &mut Skipped<'_>,
+) -> Result<Group> {
     let object = if prefix.is_empty() { "/" } else { prefix };
     let obj_err = |object: &str, reason: String| H5Error::Object {
         file: file.to_path_buf(),
@@ -308,7 +348,7 @@ fn read_group(g: &hdf5_pure::Group, prefix: &str, file: &Path) -> Result<Group> 
         reason,
     };
     let mut out = Group {
-        attrs: read_attrs(g.attrs(), object, file)?,
+        attrs: read_attrs(g.attrs(), object, file, skipped)?,
         ..Group::default()
     };
     let names = g
@@ -326,10 +366,14 @@ fn read_group(g: &hdf5_pure::Group, prefix: &str, file: &Path) -> Result<Group> 
             .map(|&s| s as usize)
             .collect();
         if shape.is_empty() || shape.len() > 2 {
-            return Err(obj_err(
-                &p,
-                format!("rank {} outside the clonk subset (1 or 2)", shape.len()),
-            ));
+            let reason = format!("rank {} outside the clonk subset (1 or 2)", shape.len());
+            match skipped {
+                Some(list) => {
+                    list.push(format!("{p}: {reason}"));
+                    continue;
+                }
+                None => return Err(obj_err(&p, reason)),
+            }
         }
         let dtype = ds
             .dtype()
@@ -343,10 +387,15 @@ fn read_group(g: &hdf5_pure::Group, prefix: &str, file: &Path) -> Result<Group> 
             DType::U32 | DType::U16 | DType::U8 => Data::U32(ds.read_u32().map_err(rd)?),
             DType::String | DType::VariableLengthString => Data::Str(ds.read_string().map_err(rd)?),
             other => {
-                return Err(obj_err(
-                    &p,
-                    format!("datatype {other} outside the clonk subset (f64, i64, u32, string)"),
-                ))
+                let reason =
+                    format!("datatype {other} outside the clonk subset (f64, i64, u32, string)");
+                match skipped {
+                    Some(list) => {
+                        list.push(format!("{p}: {reason}"));
+                        continue;
+                    }
+                    None => return Err(obj_err(&p, reason)),
+                }
             }
         };
         let n: usize = shape.iter().product();
@@ -356,7 +405,7 @@ fn read_group(g: &hdf5_pure::Group, prefix: &str, file: &Path) -> Result<Group> 
                 format!("shape {shape:?} but {} elements read", data.len()),
             ));
         }
-        let attrs = read_attrs(ds.attrs(), &p, file)?;
+        let attrs = read_attrs(ds.attrs(), &p, file, skipped)?;
         out.datasets.insert(name, Dataset { shape, data, attrs });
     }
     let names = g
@@ -367,7 +416,8 @@ fn read_group(g: &hdf5_pure::Group, prefix: &str, file: &Path) -> Result<Group> 
         let sub = g
             .group(&name)
             .map_err(|e| obj_err(&p, format!("cannot open: {e}")))?;
-        out.groups.insert(name, read_group(&sub, &p, file)?);
+        out.groups
+            .insert(name, read_group(&sub, &p, file, skipped)?);
     }
     Ok(out)
 }

@@ -701,3 +701,30 @@ fn h5dump_available() -> bool {
         .map(|o| o.status.success())
         .unwrap_or(false)
 }
+
+// Reference: the h5py fixture crates/signal/tests/data/plain_root.h5
+// (written by crates/signal/tests/data/make_h5.py): a scalar dataset `fs`
+// (rank 0, outside the subset) beside 1-D datasets. The strict reader
+// refuses the file for it; the lenient one keeps the rest, with the
+// values the script wrote, and lists `/fs` as skipped.
+#[test]
+fn lenient_read_skips_what_lies_outside_the_subset() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../signal/tests/data/plain_root.h5");
+    let e = H5File::read_unchecked(&path).unwrap_err().to_string();
+    assert!(
+        e.ends_with("/fs: rank 0 outside the clonk subset (1 or 2)"),
+        "{e}"
+    );
+    let (f, skipped) = H5File::read_lenient(&path).unwrap();
+    assert!(
+        skipped.contains(&"/fs: rank 0 outside the clonk subset (1 or 2)".to_string()),
+        "{skipped:?}"
+    );
+    assert!(!f.root.datasets.contains_key("fs"));
+    assert_eq!(f.f64("time").unwrap().0, &[0.0, 0.25, 0.5, 0.75, 1.0]);
+    assert_eq!(f.i64("counts").unwrap().0, &[1, 2, 3, 4, 5]);
+    assert_eq!(
+        f.dataset("torque").unwrap().attrs["units"],
+        Attr::Str("N m".into())
+    );
+}

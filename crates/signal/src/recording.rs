@@ -694,15 +694,26 @@ impl Recording {
     /// dataset per channel beside it, at the root or in one group, units in
     /// a string attribute `units` or `unit` (converted to SI; time in s
     /// when it has none). Channels are in the order of the group's `order`
-    /// attribute if there is one, else by name. A valid HDF5 file with
-    /// neither layout is refused naming the datasets it holds.
+    /// attribute if there is one, else by name. Objects of a plain file
+    /// that clonk's HDF5 layer does not read (scalar or 3-D datasets,
+    /// compound types, boolean attributes) are skipped
+    /// ([`H5File::read_lenient`]). A valid HDF5 file with neither layout is
+    /// refused naming the datasets it holds.
     pub fn from_h5(path: &Path) -> Result<Self> {
-        let f = H5File::read_unchecked(path)?;
+        let (f, skipped) = H5File::read_lenient(path)?;
         if f.root.attrs.contains_key(clonk_h5::SCHEMA_ATTR) {
-            // The clonk checks (schema version, units and descriptions).
+            // A clonk file: the strict reader's checks (schema version,
+            // units and descriptions, nothing outside the subset).
+            let ok_version = matches!(
+                f.root.attrs.get(clonk_h5::SCHEMA_ATTR),
+                Some(clonk_h5::Attr::I64(v)) if (1..=clonk_h5::SCHEMA_VERSION).contains(v)
+            );
+            if ok_version && skipped.is_empty() && f.validate().is_ok() {
+                return Self::from_clonk_h5(&f, path);
+            }
             return Self::from_clonk_h5(&H5File::read(path)?, path);
         }
-        from_plain_h5(&f, path)
+        from_plain_h5(&f, &skipped, path)
     }
 
     fn from_clonk_h5(f: &H5File, path: &Path) -> Result<Self> {
@@ -1157,7 +1168,7 @@ fn h5_numbers(d: &clonk_h5::Dataset) -> Option<Vec<f64>> {
 }
 
 /// A plain HDF5 recording (see [`Recording::from_h5`]).
-fn from_plain_h5(f: &H5File, path: &Path) -> Result<Recording> {
+fn from_plain_h5(f: &H5File, skipped: &[String], path: &Path) -> Result<Recording> {
     let data_err = |place: String, reason: String| SignalError::Data {
         file: path.to_path_buf(),
         place,
@@ -1169,11 +1180,17 @@ fn from_plain_h5(f: &H5File, path: &Path) -> Result<Recording> {
         0 => {
             let mut names = Vec::new();
             list_datasets(&f.root, "", &mut names);
-            let names = if names.is_empty() {
+            let mut names = if names.is_empty() {
                 "none".to_string()
             } else {
                 names.join(", ")
             };
+            if !skipped.is_empty() {
+                names.push_str(&format!(
+                    "; skipped (outside what clonk reads): {}",
+                    skipped.join("; ")
+                ));
+            }
             return Err(SignalError::Layout {
                 file: path.to_path_buf(),
                 reason: format!(

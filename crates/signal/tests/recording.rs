@@ -595,7 +595,10 @@ fn plain_hdf5_from_h5py() {
         .to_string();
     assert!(!e.contains("not a readable HDF5 file"), "{e}");
     assert!(
-        e.ends_with("datasets found: /a [2, 3] f64, /g/b [3] f64"),
+        e.ends_with(
+            "datasets found: /a [2, 3] f64, /g/b [3] f64; \
+             skipped (outside what clonk reads): /s: rank 0 outside the clonk subset (1 or 2)"
+        ),
         "{e}"
     );
 }
