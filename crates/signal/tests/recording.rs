@@ -537,6 +537,43 @@ fn recording_defects_are_refused_with_their_place() {
             "no_layout.h5: valid HDF5, but no recording layout clonk knows",
         ),
     ];
+    // And in UFF 58 (edits of the pyuff fixture ascii_same.uff): a NaN
+    // value, an ordinate unit clonk does not convert, a 58b dataset whose
+    // binary data is not followed by its delimiter.
+    let uff = std::fs::read_to_string(fixture("ascii_same.uff")).unwrap();
+    let nan = uff.replacen("-2.25000000000e+00", "               nan", 1);
+    let psi = uff.replacen("N m                 ", "psi                 ", 1);
+    let uff_cases = [
+        (
+            Recording::from_uff58_str(&nan, &p("nan.uff")),
+            "nan.uff: dataset 58 at line 2 (\"torque\"), point 2: NaN is not a finite number",
+        ),
+        (
+            Recording::from_uff58_str(&psi, &p("psi.uff")),
+            "psi.uff:11:48: record 9: unit \"psi\" of the ordinate of \"torque\" is not one clonk converts to SI",
+        ),
+    ];
+    for (got, want) in uff_cases {
+        let e = got.unwrap_err().to_string();
+        assert!(e.starts_with(want), "\n got {e}\nwant {want}");
+    }
+    let mut extra = std::fs::read(fixture("binary_mixed.uff")).unwrap();
+    let at = extra
+        .iter()
+        .enumerate()
+        .filter(|(_, &c)| c == b'\n')
+        .nth(12)
+        .unwrap()
+        .0
+        + 1;
+    extra.insert(at + 64, b'X');
+    let e = Recording::from_uff58_bytes(&extra, &p("x.uff"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("x.uff: dataset 58b at line 2 (\"torque\"): no closing `    -1` after the 64 bytes of binary data that record 7 implies (8 points × 1 values × 8 bytes); the ID line states 64 bytes"),
+        "{e}"
+    );
     for (name, want) in h5_cases {
         let e = Recording::read(&fixture(name)).unwrap_err().to_string();
         let e = e
@@ -653,6 +690,22 @@ fn uff58b_binary_equals_ascii() {
     }
     let be = Recording::from_uff58_bytes(&bytes, &p("be.uff")).unwrap();
     assert_eq!(be.channels, b.channels);
+    // Single precision (ordinate type 2): 4-byte floats; the torque values
+    // are exact in f32. Record 7 is line 9 of the file.
+    let mut single = std::fs::read(fixture("binary_mixed.uff")).unwrap();
+    let r7 = nl[7] + 1;
+    assert_eq!(&single[r7..r7 + 10], b"         4");
+    single[r7 + 9] = b'2';
+    let le: Vec<u8> = b
+        .channel("torque")
+        .unwrap()
+        .values
+        .iter()
+        .flat_map(|&v| (v as f32).to_le_bytes())
+        .collect();
+    single.splice(data..data + 64, le);
+    let s32 = Recording::from_uff58_bytes(&single, &p("f32.uff")).unwrap();
+    assert_eq!(s32.channels, b.channels);
     // Cut inside the binary data of the first dataset.
     let e = Recording::from_uff58_bytes(&bytes[..data + 40], &p("cut.uff"))
         .unwrap_err()
