@@ -544,6 +544,12 @@ impl Recording {
                                 f64::from_le_bytes([s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]])
                             }
                         };
+                        if !v.is_finite() {
+                            return Err(err(
+                                o,
+                                format!("channel {} frame {i}: {v} is not a finite sample", c + 1),
+                            ));
+                        }
                         ch.push(v);
                     }
                 }

@@ -238,6 +238,18 @@ fn wav_pcm_and_float() {
         .collect();
     let r = Recording::from_wav_bytes(&wav(3, 1, 100, 32, &f), &p("c.wav")).unwrap();
     assert_eq!(r.channels[0].values, vec![0.125, -3.5]);
+    // A NaN in float data, named by byte offset, channel and frame.
+    let f: Vec<u8> = [0.125f32, f32::NAN]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let e = Recording::from_wav_bytes(&wav(3, 1, 100, 32, &f), &p("nan.wav"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "nan.wav: byte 48: channel 1 frame 1: NaN is not a finite sample"
+    );
     // Defects named with the byte offset.
     let mut cut = wav(1, 2, 48_000, 16, &data);
     cut.truncate(cut.len() - 4);
