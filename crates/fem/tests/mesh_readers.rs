@@ -412,3 +412,173 @@ fn committed_tube_meshes_match_the_data_sheet() {
         assert_eq!(m.groups["wall"].elements.len(), 40 * along);
     }
 }
+
+/// Two meshes are the same: node ids, coordinates to `tol` (absolute, m;
+/// 0 = bit for bit), shell elements (kind, nodes, property, id), lines and
+/// groups exactly.
+fn assert_same_mesh(a: &Mesh, b: &Mesh, tol: f64, what: &str) {
+    assert_eq!(a.node_ids, b.node_ids, "{what}: node ids");
+    assert_eq!(a.nodes.len(), b.nodes.len(), "{what}: node count");
+    for (k, (x, y)) in a.nodes.iter().zip(&b.nodes).enumerate() {
+        let d = (0..3).map(|i| (x[i] - y[i]).abs()).fold(0.0, f64::max);
+        assert!(
+            d <= tol,
+            "{what}: node {} at {x:?}, reference {y:?}",
+            a.node_ids[k]
+        );
+    }
+    assert_eq!(a.elements.len(), b.elements.len(), "{what}: element count");
+    for (x, y) in a.elements.iter().zip(&b.elements) {
+        assert_eq!(
+            (x.kind, x.nodes, x.property, x.id),
+            (y.kind, y.nodes, y.property, y.id),
+            "{what}: element {}",
+            x.id
+        );
+    }
+    let line = |l: &clonk_fem::LineElement| (l.nodes, l.mid, l.id);
+    assert_eq!(
+        a.lines.iter().map(line).collect::<Vec<_>>(),
+        b.lines.iter().map(line).collect::<Vec<_>>(),
+        "{what}: lines"
+    );
+    assert_eq!(
+        a.groups.keys().collect::<Vec<_>>(),
+        b.groups.keys().collect::<Vec<_>>(),
+        "{what}: group names"
+    );
+    for (name, g) in &a.groups {
+        assert_eq!(g.nodes, b.groups[name].nodes, "{what}: group {name} nodes");
+        assert_eq!(
+            g.elements, b.groups[name].elements,
+            "{what}: group {name} elements"
+        );
+    }
+}
+
+/// The gmsh-written tube (tests/fixtures/make_tube_fixtures.py): 16 × 7
+/// nodes, 48 quads, 96 triangles, 32 ring lines; groups wall (all shells),
+/// end_a (x = 0), end_b (x = 0.2), 16 nodes each ring.
+fn check_gmsh_tube(m: &Mesh) {
+    assert_eq!(m.nodes.len(), 112);
+    let quads = m
+        .elements
+        .iter()
+        .filter(|e| e.kind == ElementKind::Quad4)
+        .count();
+    let tris = m
+        .elements
+        .iter()
+        .filter(|e| e.kind == ElementKind::Tri3)
+        .count();
+    assert_eq!((quads, tris), (48, 96));
+    assert_eq!(m.lines.len(), 32);
+    assert_eq!(m.groups["wall"].elements.len(), 144);
+    assert_eq!(m.groups["wall"].nodes.len(), 112);
+    for (g, x) in [("end_a", 0.0), ("end_b", 0.2)] {
+        assert_eq!(m.groups[g].nodes.len(), 16, "{g}");
+        assert!(m.groups[g].nodes.iter().all(|&i| m.nodes[i][0] == x), "{g}");
+    }
+}
+
+#[test]
+fn gmsh_binary_reads_as_the_ascii_file() {
+    // Reference: the ASCII file gmsh wrote from the same model in the same
+    // run. Ids, connectivity and groups must be equal; coordinates to the
+    // 16 significant digits gmsh prints in ASCII (`%.16g`: half a unit in
+    // the 16th digit of values below 1 m is at most 5e-17 m; 1e-16
+    // asserted, while a misread double would be off by far more).
+    for v in ["41", "22"] {
+        let ascii = mesh::read(&fixture(&format!("tube{v}.msh"))).unwrap();
+        let binary = mesh::read(&fixture(&format!("tube{v}_bin.msh"))).unwrap();
+        let bytes = std::fs::read(fixture(&format!("tube{v}_bin.msh"))).unwrap();
+        assert!(
+            std::str::from_utf8(&bytes).is_err() || bytes.contains(&0),
+            "{v}: not binary"
+        );
+        check_gmsh_tube(&ascii);
+        assert_same_mesh(&binary, &ascii, 1e-16, &format!("MSH {v} binary"));
+    }
+    // 4.1 and 2.2 ASCII of the same model: the same text numbers, so the
+    // same mesh bit for bit.
+    let a41 = mesh::read(&fixture("tube41.msh")).unwrap();
+    let a22 = mesh::read(&fixture("tube22.msh")).unwrap();
+    assert_same_mesh(&a22, &a41, 0.0, "MSH 2.2 against 4.1");
+}
+
+/// A mesh as Gmsh 2.2 binary in either byte order (the layout of the MSH
+/// format description: int 1 after the version line, `int tag, double x y
+/// z` nodes, element blocks `int type, count, ntags`, then `int tag,
+/// tags…, nodes…`); each shell's property becomes its physical tag.
+fn binary22(m: &Mesh, big: bool) -> Vec<u8> {
+    let i = |v: i32| {
+        if big {
+            v.to_be_bytes()
+        } else {
+            v.to_le_bytes()
+        }
+    };
+    let d = |v: f64| {
+        if big {
+            v.to_be_bytes()
+        } else {
+            v.to_le_bytes()
+        }
+    };
+    let mut b = b"$MeshFormat\n2.2 1 8\n".to_vec();
+    b.extend(i(1));
+    b.extend(format!("\n$EndMeshFormat\n$Nodes\n{}\n", m.nodes.len()).bytes());
+    for (x, id) in m.nodes.iter().zip(&m.node_ids) {
+        b.extend(i(*id as i32));
+        for v in x {
+            b.extend(d(*v));
+        }
+    }
+    b.extend(format!("\n$EndNodes\n$Elements\n{}\n", m.elements.len()).bytes());
+    for e in &m.elements {
+        let (t, nn) = match e.kind {
+            ElementKind::Quad4 => (3, 4),
+            ElementKind::Tri3 => (2, 3),
+            k => panic!("{k:?}"),
+        };
+        for v in [t, 1, 2, e.id as i32, e.property as i32, 1] {
+            b.extend(i(v));
+        }
+        for &n in &e.nodes[..nn] {
+            b.extend(i(m.node_ids[n] as i32));
+        }
+    }
+    b.extend(b"\n$EndElements\n");
+    b
+}
+
+#[test]
+fn gmsh_binary_both_byte_orders() {
+    // Reference: the ASCII tube; written as 2.2 binary little- and
+    // big-endian by `binary22`, both must read back to its nodes and shells
+    // exactly (the groups are then the physical tag "1" of the shells).
+    let ascii = mesh::read(&fixture("tube22.msh")).unwrap();
+    for big in [false, true] {
+        let bytes = binary22(&ascii, big);
+        let r = gmsh::parse_bytes(&bytes, Path::new("order.msh")).unwrap();
+        assert_eq!(r.nodes, ascii.nodes, "big = {big}");
+        assert_eq!(r.node_ids, ascii.node_ids);
+        for (x, y) in r.elements.iter().zip(&ascii.elements) {
+            assert_eq!(
+                (x.kind, x.nodes, x.property, x.id),
+                (y.kind, y.nodes, y.property, y.id)
+            );
+        }
+        assert_eq!(r.elements.len(), ascii.elements.len());
+        assert_eq!(r.groups["1"].nodes, ascii.groups["wall"].nodes);
+    }
+    // The byte-swapped integer 1 is what tells them apart: a big-endian
+    // file read as little-endian would give absurd counts and tags.
+    let mut bad = binary22(&ascii, true);
+    bad[20..24].copy_from_slice(&[0, 0, 2, 0]);
+    let e = err_text(gmsh::parse_bytes(&bad, Path::new("order.msh")));
+    assert_eq!(
+        e,
+        "order.msh: byte 20: $MeshFormat: the byte-order integer is [00, 00, 02, 00], not 1 in either byte order"
+    );
+}

@@ -24,6 +24,15 @@ pub enum MeshError {
         card: String,
         message: String,
     },
+    /// Malformed binary data: the place is a byte offset from the start of
+    /// the file.
+    #[error("{}: byte {offset}: {card}: {message}", file.display())]
+    Binary {
+        file: PathBuf,
+        offset: usize,
+        card: String,
+        message: String,
+    },
     /// An entity refers to one that the file does not define.
     #[error("{}:{line}: {card} {id} refers to {target_card} {target}, which is not defined", file.display())]
     Undefined {

@@ -1,56 +1,112 @@
-//! Gmsh MSH ASCII: reader for versions 4.1 and 2.2, writer for 4.1.
+//! Gmsh MSH: reader for versions 4.1 and 2.2, ASCII and binary; writer for
+//! 4.1 ASCII.
 //!
-//! Shell elements are types 3 (4-node quadrangle) and 2 (3-node triangle);
-//! types 1 (2-node line) and 15 (point) are read for physical groups only
-//! (lines are also kept in [`Mesh::lines`]). Every physical group becomes a
-//! [`Group`] named from `$PhysicalNames` (or by its tag if unnamed) whose
-//! nodes are the nodes of all its elements of any dimension and whose
-//! elements are its shell elements. A shell element's property is its first
-//! physical tag, 0 if it has none.
+//! Shell elements are types 3 (4-node quadrangle), 10 (9-node quadrangle)
+//! and 2 (3-node triangle); types 1 (2-node line), 8 (3-node line) and 15
+//! (point) are read for physical groups only (lines are also kept in
+//! [`Mesh::lines`]). Every physical group becomes a [`Group`] named from
+//! `$PhysicalNames` (or by its tag if unnamed) whose nodes are the nodes of
+//! all its elements of any dimension and whose elements are its shell
+//! elements. A shell element's property is its first physical tag, 0 if it
+//! has none.
+//!
+//! Binary files (`Mesh.Binary = 1`, `$MeshFormat` file-type 1) are read as
+//! the format defines them: the integer 1 written after the version line
+//! gives the byte order, `int` is 4 bytes, `size_t` and `double` 8. Their
+//! `$PhysicalNames` stay text; `$Entities`, `$Nodes` and `$Elements` are
+//! binary, and errors there name the byte offset instead of a line. Every
+//! count is checked against the bytes (binary) or lines (ASCII) left before
+//! anything is allocated, and tags must be in 1 ..= 2⁶³ − 1.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::{read_text, write_atomic, MeshError};
+use super::{read_bytes, shown, write_atomic, MeshError};
 use crate::{Element, ElementKind, Group, LineElement, Mesh};
 
-/// Read a Gmsh `.msh` file (ASCII 4.1 or 2.2).
+/// Largest node or element tag accepted: ids stay representable as `i64`
+/// and leave room for the ids callers add (masters, ties).
+pub const MAX_TAG: u64 = i64::MAX as u64;
+
+/// Read a Gmsh `.msh` file (4.1 or 2.2, ASCII or binary).
 pub fn read(path: &Path) -> Result<Mesh, MeshError> {
-    let text = read_text(path)?;
-    let mut mesh = parse(&text, path)?;
+    let bytes = read_bytes(path)?;
+    let mut mesh = parse_bytes(&bytes, path)?;
     mesh.source = Some(path.to_path_buf());
     Ok(mesh)
 }
 
+/// Parse Gmsh ASCII text; `file` is used in messages only.
+pub fn parse(text: &str, file: &Path) -> Result<Mesh, MeshError> {
+    parse_bytes(text.as_bytes(), file)
+}
+
+/// Byte order of a binary file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Endian {
+    Little,
+    Big,
+}
+
+/// Where an item was read: a line (ASCII) or a byte offset (binary).
+#[derive(Clone, Copy, Debug)]
+enum Loc {
+    Line(usize),
+    Byte(usize),
+}
+
 struct Cursor<'a> {
     file: PathBuf,
-    lines: Vec<&'a str>,
+    bytes: &'a [u8],
+    /// Offset of the first unread byte.
     pos: usize,
+    /// Number of the last line read (1-based); binary data counts its
+    /// newline bytes, so the number stays that of the physical line.
+    line: usize,
+    /// Byte order of the binary sections; `None` for an ASCII file.
+    binary: Option<Endian>,
 }
 
 impl<'a> Cursor<'a> {
     /// Next non-blank line as (1-based number, trimmed text).
-    fn next(&mut self) -> Option<(usize, &'a str)> {
-        while self.pos < self.lines.len() {
-            let l = self.lines[self.pos].trim();
-            self.pos += 1;
-            if !l.is_empty() {
-                return Some((self.pos, l));
+    fn next(&mut self) -> Result<Option<(usize, &'a str)>, MeshError> {
+        while self.pos < self.bytes.len() {
+            let rest = &self.bytes[self.pos..];
+            let n = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
+            let raw = &rest[..n];
+            self.pos += (n + 1).min(rest.len());
+            self.line += 1;
+            let text = std::str::from_utf8(raw).map_err(|e| MeshError::Syntax {
+                file: self.file.clone(),
+                line: self.line,
+                card: "text".into(),
+                message: format!(
+                    "byte 0x{:02x} at column {} is not UTF-8 (binary data where text was expected?)",
+                    raw[e.valid_up_to()],
+                    e.valid_up_to() + 1
+                ),
+            })?;
+            let t = text.trim();
+            if !t.is_empty() {
+                return Ok(Some((self.line, t)));
             }
         }
-        None
+        Ok(None)
     }
 
     /// Next line inside `section`; the end of file or an early `$End…` is
     /// reported as a truncated section.
     fn line(&mut self, section: &str) -> Result<(usize, &'a str), MeshError> {
-        match self.next() {
+        match self.next()? {
             Some((n, l)) if l.starts_with('$') => Err(MeshError::Syntax {
                 file: self.file.clone(),
                 line: n,
                 card: format!("${section}"),
-                message: format!("section ends early at '{l}': more entries were announced"),
+                message: format!(
+                    "section ends early at '{}': more entries were announced",
+                    shown(l)
+                ),
             }),
             Some(x) => Ok(x),
             None => Err(self.truncated(section)),
@@ -60,7 +116,7 @@ impl<'a> Cursor<'a> {
     fn truncated(&self, section: &str) -> MeshError {
         MeshError::Truncated {
             file: self.file.clone(),
-            line: self.lines.len(),
+            line: self.line,
             section: section.to_string(),
             end: format!("End{section}"),
         }
@@ -68,13 +124,16 @@ impl<'a> Cursor<'a> {
 
     fn end(&mut self, section: &str) -> Result<(), MeshError> {
         let want = format!("$End{section}");
-        match self.next() {
+        match self.next()? {
             Some((_, l)) if l == want => Ok(()),
             Some((n, l)) => Err(MeshError::Syntax {
                 file: self.file.clone(),
                 line: n,
                 card: format!("${section}"),
-                message: format!("expected {want}, found '{l}' (more entries than announced?)"),
+                message: format!(
+                    "expected {want}, found '{}' (more entries than announced?)",
+                    shown(l)
+                ),
             }),
             None => Err(self.truncated(section)),
         }
@@ -86,6 +145,22 @@ impl<'a> Cursor<'a> {
             line,
             card: format!("${section}"),
             message,
+        }
+    }
+
+    fn bin_err(&self, offset: usize, section: &str, message: String) -> MeshError {
+        MeshError::Binary {
+            file: self.file.clone(),
+            offset,
+            card: format!("${section}"),
+            message,
+        }
+    }
+
+    fn err_at(&self, at: Loc, section: &str, message: String) -> MeshError {
+        match at {
+            Loc::Line(l) => self.err(l, section, message),
+            Loc::Byte(b) => self.bin_err(b, section, message),
         }
     }
 
@@ -107,8 +182,9 @@ impl<'a> Cursor<'a> {
                         line,
                         section,
                         format!(
-                            "field {} '{tok}' of the {what} is not a valid number",
-                            i + 1
+                            "field {} '{}' of the {what} is not a valid number",
+                            i + 1,
+                            shown(tok)
                         ),
                     ))
                 }
@@ -123,11 +199,114 @@ impl<'a> Cursor<'a> {
         }
         Ok(out)
     }
+
+    /// The next `n` bytes of a binary section.
+    fn take(&mut self, n: usize, section: &str, what: &str) -> Result<&'a [u8], MeshError> {
+        let left = self.bytes.len() - self.pos;
+        if n > left {
+            return Err(self.bin_err(
+                self.pos,
+                section,
+                format!("the file ends inside the {what} ({n} bytes needed, {left} left)"),
+            ));
+        }
+        let s = &self.bytes[self.pos..self.pos + n];
+        self.pos += n;
+        self.line += s.iter().filter(|&&b| b == b'\n').count();
+        Ok(s)
+    }
+
+    fn word<const N: usize>(&mut self, section: &str, what: &str) -> Result<[u8; N], MeshError> {
+        let mut w = [0u8; N];
+        w.copy_from_slice(self.take(N, section, what)?);
+        if self.binary == Some(Endian::Big) {
+            w.reverse();
+        }
+        Ok(w)
+    }
+
+    /// A binary `int` (4 bytes).
+    fn int(&mut self, section: &str, what: &str) -> Result<i32, MeshError> {
+        Ok(i32::from_le_bytes(self.word::<4>(section, what)?))
+    }
+
+    /// A binary `size_t` (8 bytes).
+    fn size(&mut self, section: &str, what: &str) -> Result<u64, MeshError> {
+        Ok(u64::from_le_bytes(self.word::<8>(section, what)?))
+    }
+
+    /// A binary `double`.
+    fn real(&mut self, section: &str, what: &str) -> Result<f64, MeshError> {
+        Ok(f64::from_le_bytes(self.word::<8>(section, what)?))
+    }
+
+    /// A count of records of at least `record` bytes each, checked against
+    /// the bytes left in the file before anything is allocated for them.
+    fn room(
+        &self,
+        count: u64,
+        record: usize,
+        at: usize,
+        section: &str,
+        what: &str,
+    ) -> Result<usize, MeshError> {
+        let left = (self.bytes.len() - self.pos) as u64;
+        if count
+            .checked_mul(record as u64)
+            .is_none_or(|need| need > left)
+        {
+            return Err(self.bin_err(
+                at,
+                section,
+                format!("{count} {what} announced, but only {left} bytes are left"),
+            ));
+        }
+        Ok(count as usize)
+    }
+
+    /// A binary `int` that must be a count or flag ≥ 0.
+    fn count32(&mut self, section: &str, what: &str) -> Result<u32, MeshError> {
+        let at = self.pos;
+        let v = self.int(section, what)?;
+        u32::try_from(v).map_err(|_| self.bin_err(at, section, format!("{what} {v} is negative")))
+    }
+}
+
+/// A node or element tag in 1 ..= [`MAX_TAG`].
+fn check_tag(
+    c: &Cursor<'_>,
+    at: Loc,
+    section: &str,
+    what: &str,
+    tag: u64,
+) -> Result<u64, MeshError> {
+    if tag == 0 || tag > MAX_TAG {
+        return Err(c.err_at(
+            at,
+            section,
+            format!("{what} tag {tag} is out of range (1 to {MAX_TAG})"),
+        ));
+    }
+    Ok(tag)
+}
+
+/// A tag read as a signed binary or text value.
+fn check_signed_tag(
+    c: &Cursor<'_>,
+    at: Loc,
+    section: &str,
+    what: &str,
+    tag: i64,
+) -> Result<u64, MeshError> {
+    match u64::try_from(tag) {
+        Ok(t) => check_tag(c, at, section, what, t),
+        Err(_) => Err(c.err_at(at, section, format!("{what} tag {tag} is negative"))),
+    }
 }
 
 /// An element as read, before node ids are resolved.
 struct RawElement {
-    line: usize,
+    at: Loc,
     tag: u64,
     etype: u32,
     nodes: Vec<u64>,
@@ -135,6 +314,7 @@ struct RawElement {
     physical: Vec<(u32, u32)>,
 }
 
+/// (nodes, dimension) of a Gmsh element type the reader takes.
 fn nodes_of_type(etype: u32) -> Option<(usize, u32)> {
     match etype {
         1 => Some((2, 1)),
@@ -155,46 +335,67 @@ struct Sections {
     entities: HashMap<(u32, u32), Vec<u32>>,
     node_ids: Vec<u64>,
     coords: Vec<[f64; 3]>,
-    node_line: HashMap<u64, usize>,
+    node_at: HashMap<u64, Loc>,
     raw: Vec<RawElement>,
 }
 
-/// Parse Gmsh ASCII text; `file` is used in messages only.
-pub fn parse(text: &str, file: &Path) -> Result<Mesh, MeshError> {
+/// Parse a Gmsh file given as bytes (ASCII or binary); `file` is used in
+/// messages only.
+pub fn parse_bytes(bytes: &[u8], file: &Path) -> Result<Mesh, MeshError> {
     let mut c = Cursor {
         file: file.to_path_buf(),
-        lines: text.lines().collect(),
+        bytes,
         pos: 0,
+        line: 0,
+        binary: None,
     };
     let mut s = Sections::default();
-    while let Some((n, l)) = c.next() {
+    while let Some((n, l)) = c.next()? {
         let Some(section) = l.strip_prefix('$') else {
             return Err(MeshError::Syntax {
                 file: c.file.clone(),
                 line: n,
                 card: "file".into(),
-                message: format!("expected a section header like $Nodes, found '{l}'"),
+                message: format!(
+                    "expected a section header like $Nodes, found '{}'",
+                    shown(l)
+                ),
             });
         };
         let section = section.to_string();
-        match section.as_str() {
-            "MeshFormat" => s.version = Some(mesh_format(&mut c, &section)?),
-            "PhysicalNames" => s.physical_names(&mut c, &section)?,
-            "Entities" => s.entities(&mut c, &section)?,
-            "Nodes" | "Elements" => {
-                let v = s
-                    .version
-                    .ok_or_else(|| c.err(n, &section, format!("${section} before $MeshFormat")))?;
-                match (section.as_str(), v == 4.1) {
-                    ("Nodes", true) => s.nodes_41(&mut c, &section)?,
-                    ("Nodes", false) => s.nodes_22(&mut c, &section)?,
-                    (_, true) => s.elements_41(&mut c, &section)?,
-                    (_, false) => s.elements_22(&mut c, &section)?,
-                }
-                c.end(&section)?;
-            }
-            _ => skip_section(&mut c, &section)?,
+        if s.version.is_none() && section != "MeshFormat" {
+            return Err(c.err(
+                n,
+                &section,
+                format!("${section} before $MeshFormat: not a Gmsh file?"),
+            ));
         }
+        let bin = c.binary.is_some();
+        match (section.as_str(), s.version == Some(4.1), bin) {
+            ("MeshFormat", ..) => {
+                if s.version.is_some() {
+                    return Err(c.err(n, &section, "a second $MeshFormat".into()));
+                }
+                s.version = Some(mesh_format(&mut c, &section)?);
+                continue;
+            }
+            ("PhysicalNames", ..) => s.physical_names(&mut c, &section)?,
+            ("Entities", _, false) => s.entities(&mut c, &section)?,
+            ("Entities", _, true) => s.entities_bin(&mut c, &section)?,
+            ("Nodes", true, false) => s.nodes_41(&mut c, &section)?,
+            ("Nodes", true, true) => s.nodes_41_bin(&mut c, &section)?,
+            ("Nodes", false, false) => s.nodes_22(&mut c, &section)?,
+            ("Nodes", false, true) => s.nodes_22_bin(&mut c, &section)?,
+            ("Elements", true, false) => s.elements_41(&mut c, &section)?,
+            ("Elements", true, true) => s.elements_41_bin(&mut c, &section)?,
+            ("Elements", false, false) => s.elements_22(&mut c, &section)?,
+            ("Elements", false, true) => s.elements_22_bin(&mut c, &section)?,
+            _ => {
+                skip_section(&mut c, &section)?;
+                continue;
+            }
+        }
+        c.end(&section)?;
     }
     if s.version.is_none() {
         return Err(MeshError::Syntax {
@@ -204,42 +405,91 @@ pub fn parse(text: &str, file: &Path) -> Result<Mesh, MeshError> {
             message: "no $MeshFormat section: not a Gmsh file".into(),
         });
     }
-    s.into_mesh(&c.file)
+    s.into_mesh(&c)
 }
 
-/// `$MeshFormat`: the version (4.1 or 2.2, ASCII only).
+/// `$MeshFormat`: the version (4.1 or 2.2), the file type (0 ASCII, 1
+/// binary) and, for binary files, the byte order from the integer 1.
 fn mesh_format(c: &mut Cursor<'_>, section: &str) -> Result<f64, MeshError> {
     let (ln, t) = c.line(section)?;
     let f: Vec<&str> = t.split_whitespace().collect();
     let v: f64 = f
         .first()
         .and_then(|v| v.parse().ok())
-        .ok_or_else(|| c.err(ln, section, format!("'{t}' has no version number")))?;
+        .ok_or_else(|| c.err(ln, section, format!("'{}' has no version number", shown(t))))?;
     if v != 4.1 && v != 2.2 {
         return Err(c.err(
             ln,
             section,
-            format!("version {v} is not supported (4.1 and 2.2 ASCII are)"),
+            format!("version {v} is not supported (4.1 and 2.2 are)"),
         ));
     }
-    if f.get(1).copied() != Some("0") {
-        return Err(c.err(ln, section, "binary files are not supported".into()));
+    match f.get(1).copied() {
+        Some("0") => {}
+        Some("1") => {
+            if f.get(2).copied() != Some("8") {
+                return Err(c.err(
+                    ln,
+                    section,
+                    format!(
+                        "binary data size '{}' is not supported (8-byte size_t and double are)",
+                        shown(f.get(2).copied().unwrap_or(""))
+                    ),
+                ));
+            }
+            let at = c.pos;
+            let one = c.take(4, section, "byte-order integer")?;
+            let w = [one[0], one[1], one[2], one[3]];
+            c.binary = if u32::from_le_bytes(w) == 1 {
+                Some(Endian::Little)
+            } else if u32::from_be_bytes(w) == 1 {
+                Some(Endian::Big)
+            } else {
+                return Err(c.bin_err(
+                    at,
+                    section,
+                    format!("the byte-order integer is {w:02x?}, not 1 in either byte order"),
+                ));
+            };
+        }
+        other => {
+            return Err(c.err(
+                ln,
+                section,
+                format!(
+                    "file type '{}' is neither 0 (ASCII) nor 1 (binary)",
+                    shown(other.unwrap_or(""))
+                ),
+            ))
+        }
     }
     c.end(section)?;
     Ok(v)
 }
 
-/// An unknown section ($Comments, $Periodic, …): skipped to its end.
+/// An unknown section ($Comments, $Periodic, …), text or binary: skipped to
+/// the line that starts with its `$End…`.
 fn skip_section(c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
     let want = format!("$End{section}");
-    loop {
-        match c.next() {
-            Some((_, l)) if l == want => break,
-            Some(_) => {}
-            None => return Err(c.truncated(section)),
+    let w = want.as_bytes();
+    let rest = &c.bytes[c.pos..];
+    let mut from = 0;
+    while let Some(i) = rest[from..].windows(w.len()).position(|x| x == w) {
+        let i = from + i;
+        let line_start = rest[..i]
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |p| p + 1);
+        if rest[line_start..i].iter().all(|b| b.is_ascii_whitespace()) {
+            c.line += rest[..line_start].iter().filter(|&&b| b == b'\n').count();
+            c.pos += line_start;
+            return c.end(section);
         }
+        from = i + 1;
     }
-    Ok(())
+    c.line += rest.iter().filter(|&&b| b == b'\n').count();
+    c.pos = c.bytes.len();
+    Err(c.truncated(section))
 }
 
 impl Sections {
@@ -261,12 +511,12 @@ impl Sections {
                     return Err(c.err(
                         ln,
                         section,
-                        format!("expected 'dim tag \"name\"', found '{t}'"),
+                        format!("expected 'dim tag \"name\"', found '{}'", shown(t)),
                     ))
                 }
             }
         }
-        c.end(section)
+        Ok(())
     }
 
     /// `$Entities` (4.1): the physical tags of each entity.
@@ -281,15 +531,15 @@ impl Sections {
                 let at = if dim == 0 { 4 } else { 7 };
                 let np = *f
                     .get(at)
-                    .ok_or_else(|| c.err(ln, section, "entity line too short".into()))?
-                    as usize;
-                if f.len() < at + 1 + np {
+                    .ok_or_else(|| c.err(ln, section, "entity line too short".into()))?;
+                if !(np >= 0.0 && np <= (f.len() - at - 1) as f64) {
                     return Err(c.err(
                         ln,
                         section,
                         format!("entity announces {np} physical tags but lists fewer"),
                     ));
                 }
+                let np = np as usize;
                 let phys = f[at + 1..at + 1 + np]
                     .iter()
                     .map(|&p| p.abs() as u32)
@@ -297,7 +547,78 @@ impl Sections {
                 self.entities.insert((dim as u32, f[0] as u32), phys);
             }
         }
-        c.end(section)
+        Ok(())
+    }
+
+    /// `$Entities` of a binary 4.1 file.
+    fn entities_bin(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let mut counts = [0u64; 4];
+        for n in &mut counts {
+            *n = c.size(section, "entity counts")?;
+        }
+        for (dim, &count) in counts.iter().enumerate() {
+            // tag, box (3 or 6 doubles), physical count[, bounding count]
+            let record = if dim == 0 { 4 + 24 + 8 } else { 4 + 48 + 16 };
+            let count = c.room(count, record, c.pos, section, "entities")?;
+            for _ in 0..count {
+                let tag = c.int(section, "entity tag")?;
+                for _ in 0..if dim == 0 { 3 } else { 6 } {
+                    c.real(section, "entity box")?;
+                }
+                let at = c.pos;
+                let np = c.size(section, "physical tag count")?;
+                let np = c.room(np, 4, at, section, "physical tags")?;
+                let mut phys = Vec::with_capacity(np);
+                for _ in 0..np {
+                    phys.push(c.int(section, "physical tag")?.unsigned_abs());
+                }
+                if dim > 0 {
+                    let at = c.pos;
+                    let nb = c.size(section, "bounding entity count")?;
+                    let nb = c.room(nb, 4, at, section, "bounding entities")?;
+                    c.take(4 * nb, section, "bounding entities")?;
+                }
+                self.entities.insert((dim as u32, tag.unsigned_abs()), phys);
+            }
+        }
+        Ok(())
+    }
+
+    /// Record a node read at `at`, refusing a second definition.
+    fn add_node(
+        &mut self,
+        c: &Cursor<'_>,
+        at: Loc,
+        section: &str,
+        tag: u64,
+        x: [f64; 3],
+    ) -> Result<(), MeshError> {
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(c.err_at(
+                at,
+                section,
+                format!("node {tag} has a coordinate that is not a finite number: {x:?}"),
+            ));
+        }
+        if let Some(first) = self.node_at.insert(tag, at) {
+            return Err(match (at, first) {
+                (Loc::Line(line), Loc::Line(first_line)) => MeshError::Duplicate {
+                    file: c.file.clone(),
+                    line,
+                    card: "$Nodes node".into(),
+                    id: tag,
+                    first_line,
+                },
+                (_, first) => c.err_at(
+                    at,
+                    section,
+                    format!("node {tag} is defined twice (first at {first:?})"),
+                ),
+            });
+        }
+        self.node_ids.push(tag);
+        self.coords.push(x);
+        Ok(())
     }
 
     /// `$Nodes` of a 4.1 file: entity blocks of tags, then coordinates.
@@ -309,22 +630,14 @@ impl Sections {
             let b: Vec<usize> = c.fields(ln, t, section, "entity block header", 4)?;
             let parametric = b[2] != 0;
             let count = b[3];
-            let start = self.node_ids.len();
+            let mut tags = Vec::new();
             for _ in 0..count {
                 let (ln, t) = c.line(section)?;
                 let id: Vec<u64> = c.fields(ln, t, section, "node tag", 1)?;
-                if let Some(first) = self.node_line.insert(id[0], ln) {
-                    return Err(MeshError::Duplicate {
-                        file: c.file.clone(),
-                        line: ln,
-                        card: "$Nodes node".into(),
-                        id: id[0],
-                        first_line: first,
-                    });
-                }
-                self.node_ids.push(id[0]);
+                let id = check_tag(c, Loc::Line(ln), section, "node", id[0])?;
+                tags.push((id, ln));
             }
-            for _ in 0..count {
+            for (id, tag_line) in tags {
                 let (ln, t) = c.line(section)?;
                 let x: Vec<f64> = c.fields(ln, t, section, "node coordinates", 3)?;
                 if x.len() > 3 && !parametric {
@@ -334,9 +647,44 @@ impl Sections {
                         format!("node coordinates have {} fields, expected 3", x.len()),
                     ));
                 }
-                self.coords.push([x[0], x[1], x[2]]);
+                self.add_node(c, Loc::Line(tag_line), section, id, [x[0], x[1], x[2]])?;
             }
-            debug_assert_eq!(self.coords.len(), start + count);
+        }
+        Ok(())
+    }
+
+    /// `$Nodes` of a binary 4.1 file.
+    fn nodes_41_bin(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let at = c.pos;
+        let blocks = c.size(section, "header")?;
+        for _ in 0..3 {
+            c.size(section, "header")?;
+        }
+        let blocks = c.room(blocks, 20, at, section, "node blocks")?;
+        for _ in 0..blocks {
+            let dim = c.count32(section, "entity dimension")?;
+            c.int(section, "entity tag")?;
+            let parametric = c.count32(section, "parametric flag")? != 0;
+            let at = c.pos;
+            let count = c.size(section, "node count")?;
+            let extra = if parametric { dim.min(3) as usize } else { 0 };
+            let count = c.room(count, 8 + 8 * (3 + extra), at, section, "nodes")?;
+            let mut tags = Vec::with_capacity(count);
+            for _ in 0..count {
+                let at = c.pos;
+                let tag = c.size(section, "node tag")?;
+                tags.push((check_tag(c, Loc::Byte(at), section, "node", tag)?, at));
+            }
+            for (tag, at) in tags {
+                let mut x = [0.0; 3];
+                for xd in &mut x {
+                    *xd = c.real(section, "node coordinates")?;
+                }
+                for _ in 0..extra {
+                    c.real(section, "parametric coordinates")?;
+                }
+                self.add_node(c, Loc::Byte(at), section, tag, x)?;
+            }
         }
         Ok(())
     }
@@ -348,25 +696,35 @@ impl Sections {
         for _ in 0..h[0] {
             let (ln, t) = c.line(section)?;
             let f: Vec<f64> = c.fields(ln, t, section, "node line", 4)?;
-            let id = f[0] as u64;
-            if f[0] < 0.0 || f[0].fract() != 0.0 {
+            let tok = t.split_whitespace().next().unwrap_or("");
+            let Ok(id) = tok.parse::<u64>() else {
                 return Err(c.err(
                     ln,
                     section,
-                    format!("node tag '{}' is not a positive integer", f[0]),
+                    format!("node tag '{}' is not a positive integer", shown(tok)),
                 ));
+            };
+            let id = check_tag(c, Loc::Line(ln), section, "node", id)?;
+            self.add_node(c, Loc::Line(ln), section, id, [f[1], f[2], f[3]])?;
+        }
+        Ok(())
+    }
+
+    /// `$Nodes` of a binary 2.2 file: the count as text, then
+    /// `int tag, double x y z` per node.
+    fn nodes_22_bin(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let (ln, t) = c.line(section)?;
+        let h: Vec<u64> = c.fields(ln, t, section, "node count", 1)?;
+        let count = c.room(h[0], 28, c.pos, section, "nodes")?;
+        for _ in 0..count {
+            let at = c.pos;
+            let tag = c.int(section, "node tag")?;
+            let tag = check_signed_tag(c, Loc::Byte(at), section, "node", tag.into())?;
+            let mut x = [0.0; 3];
+            for xd in &mut x {
+                *xd = c.real(section, "node coordinates")?;
             }
-            if let Some(first) = self.node_line.insert(id, ln) {
-                return Err(MeshError::Duplicate {
-                    file: c.file.clone(),
-                    line: ln,
-                    card: "$Nodes node".into(),
-                    id,
-                    first_line: first,
-                });
-            }
-            self.node_ids.push(id);
-            self.coords.push([f[1], f[2], f[3]]);
+            self.add_node(c, Loc::Byte(at), section, tag, x)?;
         }
         Ok(())
     }
@@ -387,11 +745,7 @@ impl Sections {
                     element_type: etype.to_string(),
                 });
             };
-            let physical: Vec<(u32, u32)> = self
-                .entities
-                .get(&(dim, etag))
-                .map(|p| p.iter().map(|&p| (dim, p)).collect())
-                .unwrap_or_default();
+            let physical = self.physical_of(dim, etag);
             for _ in 0..count {
                 let (ln, t) = c.line(section)?;
                 let f: Vec<u64> = c.fields(ln, t, section, "element line", 1)?;
@@ -406,11 +760,63 @@ impl Sections {
                         ),
                     ));
                 }
+                let tag = check_tag(c, Loc::Line(ln), section, "element", f[0])?;
                 self.raw.push(RawElement {
-                    line: ln,
-                    tag: f[0],
+                    at: Loc::Line(ln),
+                    tag,
                     etype,
                     nodes: f[1..].to_vec(),
+                    physical: physical.clone(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn physical_of(&self, dim: u32, etag: u32) -> Vec<(u32, u32)> {
+        self.entities
+            .get(&(dim, etag))
+            .map(|p| p.iter().map(|&p| (dim, p)).collect())
+            .unwrap_or_default()
+    }
+
+    /// `$Elements` of a binary 4.1 file.
+    fn elements_41_bin(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let at = c.pos;
+        let blocks = c.size(section, "header")?;
+        for _ in 0..3 {
+            c.size(section, "header")?;
+        }
+        let blocks = c.room(blocks, 20, at, section, "element blocks")?;
+        for _ in 0..blocks {
+            let block_at = c.pos;
+            let dim = c.count32(section, "entity dimension")?;
+            let etag = c.int(section, "entity tag")?.unsigned_abs();
+            let etype = c.count32(section, "element type")?;
+            let Some((nn, _)) = nodes_of_type(etype) else {
+                return Err(c.bin_err(
+                    block_at,
+                    section,
+                    format!("element type {etype} is not supported (shells: 3 = quad4, 10 = quad9, 2 = tri3; groups: 1, 8 = lines, 15 = point)"),
+                ));
+            };
+            let at = c.pos;
+            let count = c.size(section, "element count")?;
+            let count = c.room(count, 8 * (1 + nn), at, section, "elements")?;
+            let physical = self.physical_of(dim, etag);
+            for _ in 0..count {
+                let at = c.pos;
+                let tag = c.size(section, "element tag")?;
+                let tag = check_tag(c, Loc::Byte(at), section, "element", tag)?;
+                let mut nodes = Vec::with_capacity(nn);
+                for _ in 0..nn {
+                    nodes.push(c.size(section, "element nodes")?);
+                }
+                self.raw.push(RawElement {
+                    at: Loc::Byte(at),
+                    tag,
+                    etype,
+                    nodes,
                     physical: physical.clone(),
                 });
             }
@@ -425,36 +831,47 @@ impl Sections {
         for _ in 0..h[0] {
             let (ln, t) = c.line(section)?;
             let f: Vec<u64> = c.fields(ln, t, section, "element line", 3)?;
-            let etype = f[1] as u32;
-            let Some((nn, dim)) = nodes_of_type(etype) else {
+            let known = u32::try_from(f[1])
+                .ok()
+                .and_then(|t| Some((t, nodes_of_type(t)?)));
+            let Some((etype, (nn, dim))) = known else {
                 return Err(MeshError::UnsupportedElement {
                     file: c.file.clone(),
                     line: ln,
                     card: format!("$Elements element {}", f[0]),
-                    element_type: etype.to_string(),
+                    element_type: f[1].to_string(),
                 });
             };
-            let ntags = f[2] as usize;
-            if f.len() != 3 + ntags + nn {
+            let ntags = f[2];
+            let want = ntags.saturating_add(3 + nn as u64);
+            if f.len() as u64 != want {
                 return Err(c.err(
                     ln,
                     section,
                     format!(
-                        "element {} of type {etype} with {ntags} tags needs {} fields, found {}",
+                        "element {} of type {etype} with {ntags} tags needs {want} fields, found {}",
                         f[0],
-                        3 + ntags + nn,
                         f.len()
                     ),
                 ));
             }
+            let ntags = ntags as usize;
+            let tag = check_tag(c, Loc::Line(ln), section, "element", f[0])?;
             let physical = if ntags >= 1 && f[3] != 0 {
-                vec![(dim, f[3] as u32)]
+                let p = u32::try_from(f[3]).map_err(|_| {
+                    c.err(
+                        ln,
+                        section,
+                        format!("physical tag {} is out of range", f[3]),
+                    )
+                })?;
+                vec![(dim, p)]
             } else {
                 Vec::new()
             };
             self.raw.push(RawElement {
-                line: ln,
-                tag: f[0],
+                at: Loc::Line(ln),
+                tag,
                 etype,
                 nodes: f[3 + ntags..].to_vec(),
                 physical,
@@ -463,9 +880,83 @@ impl Sections {
         Ok(())
     }
 
+    /// `$Elements` of a binary 2.2 file: the count as text, then blocks of
+    /// `int type, count, ntags` followed by `int tag, tags…, nodes…` per
+    /// element.
+    fn elements_22_bin(&mut self, c: &mut Cursor<'_>, section: &str) -> Result<(), MeshError> {
+        let (ln, t) = c.line(section)?;
+        let h: Vec<u64> = c.fields(ln, t, section, "element count", 1)?;
+        let total = c.room(h[0], 4, c.pos, section, "elements")?;
+        let mut done = 0usize;
+        while done < total {
+            let block_at = c.pos;
+            let etype = c.count32(section, "element type")?;
+            let Some((nn, dim)) = nodes_of_type(etype) else {
+                return Err(c.bin_err(
+                    block_at,
+                    section,
+                    format!("element type {etype} is not supported (shells: 3 = quad4, 10 = quad9, 2 = tri3; groups: 1, 8 = lines, 15 = point)"),
+                ));
+            };
+            let count = c.count32(section, "element count of the block")? as usize;
+            let ntags = c.count32(section, "tag count")? as usize;
+            if count == 0 || count > total - done {
+                return Err(c.bin_err(
+                    block_at,
+                    section,
+                    format!(
+                        "a block of {count} elements where {} remain of the {total} announced",
+                        total - done
+                    ),
+                ));
+            }
+            let count = c.room(
+                count as u64,
+                4 * (1 + ntags + nn),
+                block_at,
+                section,
+                "elements",
+            )?;
+            for _ in 0..count {
+                let at = c.pos;
+                let tag = c.int(section, "element tag")?;
+                let tag = check_signed_tag(c, Loc::Byte(at), section, "element", tag.into())?;
+                let mut tags = Vec::with_capacity(ntags);
+                for _ in 0..ntags {
+                    tags.push(c.int(section, "element tags")?);
+                }
+                let mut nodes = Vec::with_capacity(nn);
+                for _ in 0..nn {
+                    let at = c.pos;
+                    let n = c.int(section, "element nodes")?;
+                    nodes.push(u64::try_from(n).map_err(|_| {
+                        c.bin_err(
+                            at,
+                            section,
+                            format!("element {tag}: node tag {n} is negative"),
+                        )
+                    })?);
+                }
+                let physical = match tags.first() {
+                    Some(&p) if p != 0 => vec![(dim, p.unsigned_abs())],
+                    _ => Vec::new(),
+                };
+                self.raw.push(RawElement {
+                    at: Loc::Byte(at),
+                    tag,
+                    etype,
+                    nodes,
+                    physical,
+                });
+            }
+            done += count;
+        }
+        Ok(())
+    }
+
     /// The mesh: node ids resolved to indices, shell and line elements,
     /// physical groups.
-    fn into_mesh(self, file: &Path) -> Result<Mesh, MeshError> {
+    fn into_mesh(self, c: &Cursor<'_>) -> Result<Mesh, MeshError> {
         let index: HashMap<u64, usize> = self
             .node_ids
             .iter()
@@ -481,13 +972,23 @@ impl Sections {
         for e in &self.raw {
             let mut idx = [0usize; crate::shell::MAX_NODES];
             for (k, id) in e.nodes.iter().enumerate() {
-                idx[k] = *index.get(id).ok_or_else(|| MeshError::Undefined {
-                    file: file.to_path_buf(),
-                    line: e.line,
-                    card: "$Elements element".into(),
-                    id: e.tag,
-                    target_card: "node".into(),
-                    target: *id,
+                idx[k] = *index.get(id).ok_or_else(|| match e.at {
+                    Loc::Line(line) => MeshError::Undefined {
+                        file: c.file.clone(),
+                        line,
+                        card: "$Elements element".into(),
+                        id: e.tag,
+                        target_card: "node".into(),
+                        target: *id,
+                    },
+                    at => c.err_at(
+                        at,
+                        "Elements",
+                        format!(
+                            "element {} refers to node {id}, which is not defined",
+                            e.tag
+                        ),
+                    ),
                 })?;
             }
             let shell = match e.etype {

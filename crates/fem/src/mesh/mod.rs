@@ -1,5 +1,10 @@
-//! Mesh files: Gmsh MSH 4.1 / 2.2 ASCII and NASTRAN bulk data readers, a
-//! Gmsh 4.1 writer, and a structured tube generator.
+//! Mesh files: Gmsh MSH 4.1 / 2.2 (ASCII and binary) and NASTRAN bulk data
+//! readers, a Gmsh 4.1 writer, and a structured tube generator.
+//!
+//! Readers take files as bytes and never panic on bad input: every error
+//! names the file, the line (or byte offset in binary data) and the item,
+//! and counts are checked against what is left of the file before anything
+//! is allocated for them.
 //!
 //! Readers keep file ids in [`Mesh::node_ids`] and [`Element::id`] for
 //! messages; everything else refers to nodes by index. Group node lists are
@@ -19,8 +24,8 @@ pub use error::MeshError;
 
 use crate::Mesh;
 
-/// Read a mesh, choosing the format by extension: `.msh` (Gmsh 4.1 or 2.2
-/// ASCII), `.bdf`, `.nas`, `.dat` (NASTRAN bulk data).
+/// Read a mesh, choosing the format by extension: `.msh` (Gmsh 4.1 or 2.2,
+/// ASCII or binary), `.bdf`, `.nas`, `.dat` (NASTRAN bulk data).
 pub fn read(path: &Path) -> Result<Mesh, MeshError> {
     let ext = path
         .extension()
@@ -37,12 +42,22 @@ pub fn read(path: &Path) -> Result<Mesh, MeshError> {
     }
 }
 
-/// Read a whole file, with the path in the error.
-pub(crate) fn read_text(path: &Path) -> Result<String, MeshError> {
-    std::fs::read_to_string(path).map_err(|source| MeshError::Io {
+/// Read a whole file as bytes, with the path in the error.
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, MeshError> {
+    std::fs::read(path).map_err(|source| MeshError::Io {
         file: path.to_path_buf(),
         source,
     })
+}
+
+/// A piece of file text for a message: at most 40 characters, control
+/// characters escaped.
+pub(crate) fn shown(s: &str) -> String {
+    let mut out: String = s.chars().take(40).flat_map(char::escape_debug).collect();
+    if s.chars().nth(40).is_some() {
+        out.push('…');
+    }
+    out
 }
 
 /// Write `bytes` to `path` atomically: a temporary file in the same folder,

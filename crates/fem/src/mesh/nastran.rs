@@ -16,7 +16,7 @@
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
-use super::{read_text, MeshError};
+use super::{read_bytes, MeshError};
 use crate::{Element, ElementKind, FileProperty, Group, Material, Mesh, Rbe2, Spc};
 
 /// Read a NASTRAN bulk data file (and the files it includes).
@@ -50,7 +50,8 @@ fn collect(
     lines: &mut Vec<Line>,
     depth: usize,
 ) -> Result<(), MeshError> {
-    let text = read_text(path)?;
+    let text = read_bytes(path)?;
+    let text = String::from_utf8_lossy(&text);
     files.push(path.to_path_buf());
     let fi = files.len() - 1;
     split(&text, fi, files, lines, depth)
