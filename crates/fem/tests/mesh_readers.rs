@@ -499,11 +499,37 @@ fn gmsh_binary_reads_as_the_ascii_file() {
         check_gmsh_tube(&ascii);
         assert_same_mesh(&binary, &ascii, 1e-16, &format!("MSH {v} binary"));
     }
-    // 4.1 and 2.2 ASCII of the same model: the same text numbers, so the
-    // same mesh bit for bit.
+    // 4.1 and 2.2 ASCII of the same model: the same nodes bit for bit (the
+    // same printed numbers) and node sets; gmsh numbers and orders the
+    // elements differently in the two versions, so the shells are compared
+    // as sets of (kind, node ids), per group too.
     let a41 = mesh::read(&fixture("tube41.msh")).unwrap();
     let a22 = mesh::read(&fixture("tube22.msh")).unwrap();
-    assert_same_mesh(&a22, &a41, 0.0, "MSH 2.2 against 4.1");
+    assert_eq!(a22.node_ids, a41.node_ids);
+    assert_eq!(a22.nodes, a41.nodes);
+    let shells = |m: &Mesh, list: &[usize]| -> std::collections::BTreeSet<(u8, Vec<u64>)> {
+        list.iter()
+            .map(|&e| {
+                let el = &m.elements[e];
+                let n = el.kind.node_count();
+                (
+                    n as u8,
+                    el.nodes[..n].iter().map(|&i| m.node_ids[i]).collect(),
+                )
+            })
+            .collect()
+    };
+    let all = |m: &Mesh| (0..m.elements.len()).collect::<Vec<_>>();
+    assert_eq!(shells(&a22, &all(&a22)), shells(&a41, &all(&a41)));
+    assert_eq!(shells(&a22, &all(&a22)).len(), 144);
+    for (name, g) in &a41.groups {
+        assert_eq!(a22.groups[name].nodes, g.nodes, "group {name}");
+        assert_eq!(
+            shells(&a22, &a22.groups[name].elements),
+            shells(&a41, &g.elements),
+            "group {name}"
+        );
+    }
 }
 
 /// A mesh as Gmsh 2.2 binary in either byte order (the layout of the MSH
