@@ -79,7 +79,11 @@ pub fn tie_interfaces(mut mesh: Mesh, interfaces: &[Interface]) -> Result<TiedMe
             return Err(ModalError::UnknownGroup {
                 interface: itf.name.clone(),
                 group: itf.group.clone(),
-                available: mesh.groups.keys().cloned().collect::<Vec<_>>().join(", "),
+                available: if mesh.groups.is_empty() {
+                    "no node sets at all".into()
+                } else {
+                    mesh.groups.keys().cloned().collect::<Vec<_>>().join(", ")
+                },
             });
         };
         if group.nodes.is_empty() {

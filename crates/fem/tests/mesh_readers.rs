@@ -608,3 +608,166 @@ fn gmsh_binary_both_byte_orders() {
         "order.msh: byte 20: $MeshFormat: the byte-order integer is [00, 00, 02, 00], not 1 in either byte order"
     );
 }
+
+#[test]
+fn gmsh_nastran_export_reads_as_the_msh() {
+    // Reference: tube41.msh, written by gmsh from the same model in the
+    // same run (make_tube_fixtures.py). Gmsh's .bdf has no SET1, PSHELL or
+    // MAT1: the end rings are CBARs and the groups only property ids
+    // (physical tags wall = 1, end_a = 2, end_b = 3), so group pid<n> must
+    // hold the nodes of physical group n. Ids and connectivity must be
+    // equal; coordinates to the precision of the fields: small field
+    // prints values below 0.2 m as e.g. "-0.03862" or "0.014779", at worst
+    // 5 decimals, so within 5e-6 m (1e-5 asserted, a wrong field would be
+    // off by 1e-2 or more); large field prints 9 significant digits
+    // ("0.133333333": within 5e-10 m below 1 m; 1e-9 asserted).
+    let msh = mesh::read(&fixture("tube41.msh")).unwrap();
+    for (file, tol) in [("tube_gmsh_small.bdf", 1e-5), ("tube_gmsh_large.bdf", 1e-9)] {
+        let bdf = mesh::read(&fixture(file)).unwrap();
+        assert_eq!(bdf.node_ids, msh.node_ids, "{file}");
+        for (k, (x, y)) in bdf.nodes.iter().zip(&msh.nodes).enumerate() {
+            let d = (0..3).map(|i| (x[i] - y[i]).abs()).fold(0.0, f64::max);
+            assert!(d <= tol, "{file}: node {}: {x:?} vs {y:?}", bdf.node_ids[k]);
+        }
+        assert_eq!(bdf.elements.len(), msh.elements.len(), "{file}");
+        for (a, b) in bdf.elements.iter().zip(&msh.elements) {
+            let n = a.kind.node_count();
+            assert_eq!(
+                (a.kind, &a.nodes[..n], a.property, a.id),
+                (b.kind, &b.nodes[..n], b.property, b.id)
+            );
+        }
+        let ends = |l: &clonk_fem::LineElement| (l.nodes, l.id);
+        assert_eq!(
+            bdf.lines.iter().map(ends).collect::<Vec<_>>(),
+            msh.lines.iter().map(ends).collect::<Vec<_>>(),
+            "{file}"
+        );
+        for (pid, name) in [(1, "wall"), (2, "end_a"), (3, "end_b")] {
+            let g = &bdf.groups[&format!("pid{pid}")];
+            assert_eq!(g.nodes, msh.groups[name].nodes, "{file}: pid{pid} = {name}");
+            assert_eq!(g.elements, msh.groups[name].elements, "{file}: pid{pid}");
+        }
+        assert!(bdf.properties.is_empty() && bdf.rbe2.is_empty());
+    }
+}
+
+#[test]
+fn nastran_rbe3_plotel_crod_and_property_groups() {
+    // A hand-written deck without BEGIN BULK: 4 grids on a square, one
+    // CQUAD4 of PID 7, a CROD of PID 9 on 1-2, a PLOTEL on 3-4, an RBE2 and
+    // an RBE3 (weights and components, then grids, across a free-field
+    // continuation), a large-field GRID with its `*` continuation.
+    let text = "\
+GRID,1,,0.,0.,0.
+GRID,2,,1.,0.,0.
+GRID,3,,1.,1.,0.
+GRID*   4                               0.0             1.0
+*       0.0
+GRID,5,,0.5,0.5,1.
+GRID,6,,0.5,0.5,2.
+CQUAD4,1,7,1,2,3,4
+CROD,2,9,1,2
+PLOTEL,3,3,4
+RBE2,4,5,123456,1,2
+RBE3,5,,6,123456,1.0,123,1,2,+
++,0.5,123,3,4
+";
+    let m = nastran::parse(text, Path::new("rbe3.bdf")).unwrap();
+    let ids = |g: &str| -> Vec<u64> { m.groups[g].nodes.iter().map(|&i| m.node_ids[i]).collect() };
+    // Each list read off the cards above.
+    assert_eq!(ids("pid7"), vec![1, 2, 3, 4]);
+    assert_eq!(m.groups["pid7"].elements, vec![0]);
+    assert_eq!(ids("pid9"), vec![1, 2]);
+    assert_eq!(ids("rbe2_4"), vec![1, 2]);
+    assert_eq!(ids("rbe3_5"), vec![1, 2, 3, 4]);
+    assert_eq!(m.lines.len(), 2);
+    assert_eq!(m.nodes[3], [0.0, 1.0, 0.0]);
+    let names: Vec<&str> = m.groups.keys().map(|s| s.as_str()).collect();
+    assert_eq!(names, vec!["pid7", "pid9", "rbe2_4", "rbe3_5"]);
+}
+
+#[test]
+fn missing_interface_set_names_the_groups_found() {
+    // The gmsh NASTRAN export has no SET1: asking for one must list the
+    // property groups the deck does have.
+    let m = mesh::read(&fixture("tube_gmsh_small.bdf")).unwrap();
+    let itf = clonk_fem::modal::Interface {
+        name: "front".into(),
+        group: "set2".into(),
+        master: None,
+    };
+    let e = clonk_fem::modal::tie_interfaces(m, &[itf])
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "interface `front`: the mesh has no node set `set2` (it has: pid1, pid2, pid3)"
+    );
+}
+
+/// Hostile and broken inputs: each must be an error (not a panic, not an
+/// absurd allocation) naming the file, the line or byte and the item.
+#[test]
+fn bad_inputs_are_errors_not_panics() {
+    let bin41 = std::fs::read(fixture("tube41_bin.msh")).unwrap();
+    let bin22 = std::fs::read(fixture("tube22_bin.msh")).unwrap();
+    let at = |b: &[u8], s: &str| b.windows(s.len()).position(|w| w == s.as_bytes()).unwrap();
+    // Offsets in the binary 4.1 file: the $Nodes header (size_t counts)
+    // follows "$Nodes\n".
+    let nodes41 = at(&bin41, "$Nodes\n") + 7;
+    let mut huge_blocks = bin41.clone();
+    huge_blocks[nodes41..nodes41 + 8].copy_from_slice(&u64::MAX.to_le_bytes());
+    // First node tag of the first block: header 32 bytes, block header 20.
+    let mut max_tag = bin41.clone();
+    max_tag[nodes41 + 52..nodes41 + 60].copy_from_slice(&u64::MAX.to_le_bytes());
+    let truncated41 = bin41[..nodes41 + 100].to_vec();
+    // 2.2 binary: a negative node tag right after the count line.
+    let nodes22 = at(&bin22, "$Nodes\n112\n") + 11;
+    let mut neg22 = bin22.clone();
+    neg22[nodes22..nodes22 + 4].copy_from_slice(&(-5i32).to_le_bytes());
+    let huge22 = {
+        let mut v = bin22[..at(&bin22, "$Nodes\n")].to_vec();
+        v.extend(b"$Nodes\n99999999999999\n");
+        v
+    };
+    let big_elems = format!("{GMSH22_HEAD}$Nodes\n1\n1 0 0 0\n$EndNodes\n$Elements\n1\n1 15 18446744073709551615 1 1\n$EndElements\n");
+    let cases: Vec<(&str, Vec<u8>, String)> = vec![
+        ("empty.msh", vec![], "empty.msh:1: $MeshFormat: no $MeshFormat section".into()),
+        ("zero.msh", vec![0; 1 << 16], "zero.msh:1: file: expected a section header like $Nodes, found '\\0\\0".into()),
+        ("zero.bdf", vec![0; 1 << 16], "zero.bdf:1: text: control byte 0x00 at column 1".into()),
+        ("empty.bdf", vec![], "empty.bdf:1: GRID: the deck has no GRID cards".into()),
+        ("blocks.msh", huge_blocks, format!("blocks.msh: byte {nodes41}: $Nodes: 18446744073709551615 node blocks announced, but only")),
+        ("tag.msh", max_tag, format!("tag.msh: byte {}: $Nodes: node tag 18446744073709551615 is out of range", nodes41 + 52)),
+        ("cut.msh", truncated41, "cut.msh: byte ".into()),
+        ("neg.msh", neg22, format!("neg.msh: byte {nodes22}: $Nodes: node tag -5 is negative")),
+        ("count.msh", huge22, "count.msh: byte ".into()),
+        ("tags.msh", big_elems.into_bytes(), "tags.msh:10: $Elements: element 1 of type 15 with 18446744073709551615 tags needs".into()),
+        ("ascii_max.msh", format!("{GMSH22_HEAD}$Nodes\n1\n18446744073709551615 0 0 0\n$EndNodes\n").into_bytes(), "ascii_max.msh:6: $Nodes: node tag 18446744073709551615 is out of range".into()),
+        ("neg_ascii.msh", format!("{GMSH22_HEAD}$Nodes\n1\n-3 0 0 0\n$EndNodes\n").into_bytes(), "neg_ascii.msh:6: $Nodes: node tag '-3' is not a positive integer".into()),
+        ("nan.msh", format!("{GMSH22_HEAD}$Nodes\n1\n1 nan 0 0\n$EndNodes\n").into_bytes(), "nan.msh:6: $Nodes: node 1 has a coordinate that is not a finite number".into()),
+        ("latin1.msh", b"$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$PhysicalNames\n1\n2 1 \"M\xfcller\"\n".to_vec(), "latin1.msh:6: text: byte 0xfc at column 7 is not UTF-8".into()),
+        ("latin1.bdf", b"$ M\xfcller's deck\nGRID,1,,0.,0.,0.\nGRID,2,,1.\xb5,0.,0.\n".to_vec(), "latin1.bdf:3: text: byte 0xb5 at column 11 is not UTF-8".into()),
+        ("thru.bdf", b"GRID,1,,0.,0.,0.\nSET1,1,1,THRU,999999999999\n".to_vec(), "thru.bdf:2: SET1 1: THRU range 1..999999999999 spans more ids than the deck has lines (2)".into()),
+        ("utf8.bdf", "GRID,1,,é5,0.,0.\n".as_bytes().to_vec(), "utf8.bdf:1: GRID 1: X1 'é5' is not a real number".into()),
+        ("neg.bdf", b"GRID,-4,,0.,0.,0.\n".to_vec(), "neg.bdf:1: GRID: grid id -4 must be a positive integer".into()),
+        ("type.msh", format!("{GMSH22_HEAD}$Nodes\n1\n1 0 0 0\n$EndNodes\n$Elements\n1\n1 4294967299 2 1 1 1\n$EndElements\n").into_bytes(), "type.msh:11: $Elements element 1: element type 4294967299 is not supported".into()),
+        ("ent.msh", b"$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Entities\n1 0 0 0\n1 0 0 0 1e300 5\n$EndEntities\n".to_vec(), "ent.msh:6: $Entities: entity announces 1e300 physical tags but lists fewer".into()),
+    ];
+    for (name, bytes, want) in &cases {
+        let path = Path::new(name);
+        let r = if name.ends_with(".msh") {
+            gmsh::parse_bytes(bytes, path)
+        } else {
+            nastran::parse_bytes(bytes, path)
+        };
+        let e = match r {
+            Ok(_) => panic!("{name}: read without an error"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            e.starts_with(want.as_str()),
+            "{name}: got\n  {e}\nwant the start\n  {want}"
+        );
+    }
+}

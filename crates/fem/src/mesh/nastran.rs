@@ -1,5 +1,5 @@
-//! NASTRAN bulk data reader: GRID, CQUAD4, CTRIA3, PSHELL, MAT1, RBE2, SPC1,
-//! SET1, in small field (8 characters), large field (`NAME*`, 16
+//! NASTRAN bulk data reader: GRID, CQUAD4, CTRIA3, PSHELL, MAT1, RBE2, RBE3,
+//! SPC1, SET1, CBAR / CROD / PLOTEL (as set carriers), in small field (8 characters), large field (`NAME*`, 16
 //! characters, `*` continuation) and free field (commas), with continuation
 //! lines (a first field that is blank or starts with `+` or `*`; markers are
 //! not matched), `$` comments and `INCLUDE 'file'`.
@@ -7,17 +7,27 @@
 //! Reading starts after `BEGIN BULK` if the file has one and stops at
 //! `ENDDATA`. Cards that do not change the structure (PARAM, EIGRL, CORD…,
 //! …) are skipped; structural cards the shell model cannot represent (other
-//! elements, CONM2, RBE3, MPC, …) are errors rather than silent omissions.
+//! elements, CONM2, MPC, …) are errors rather than silent omissions.
 //!
 //! Groups: `SET1 n` becomes group `set<n>`; `SPC1 n` adds an [`Spc`] and
-//! the nodes to group `spc<n>`. Property ids are PSHELL ids; if the file has
-//! any PSHELL, every element must refer to one.
+//! the nodes to group `spc<n>`; every property id `n` of a shell or line
+//! element gives group `pid<n>` (the nodes of its elements, its shells) —
+//! how pre-processors such as gmsh export physical groups; `RBE2 n` gives
+//! group `rbe2_<n>` (its dependent grids, the tie is kept as an [`Rbe2`])
+//! and `RBE3 n` group `rbe3_<n>` (its independent grids; the shell model
+//! has no RBE3, so it is read as a node set for an interface). CBAR, CROD
+//! and PLOTEL are kept as [`LineElement`]s, not as structure. Property ids
+//! are PSHELL ids; if the file has any PSHELL, every shell element must
+//! refer to one.
+//!
+//! Files are read as bytes: a comment may hold any bytes, a card's fields
+//! must be UTF-8 text without control characters, else the line is named.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
 use super::{read_bytes, MeshError};
-use crate::{Element, ElementKind, FileProperty, Group, Material, Mesh, Rbe2, Spc};
+use crate::{Element, ElementKind, FileProperty, Group, LineElement, Material, Mesh, Rbe2, Spc};
 
 /// Read a NASTRAN bulk data file (and the files it includes).
 pub fn read(path: &Path) -> Result<Mesh, MeshError> {
@@ -34,7 +44,15 @@ pub fn read(path: &Path) -> Result<Mesh, MeshError> {
 pub fn parse(text: &str, file: &Path) -> Result<Mesh, MeshError> {
     let mut files = vec![file.to_path_buf()];
     let mut lines = Vec::new();
-    split(text, 0, &mut files, &mut lines, 0)?;
+    split(text.as_bytes(), 0, &mut files, &mut lines, 0)?;
+    build(&files, &lines)
+}
+
+/// Parse bulk data given as bytes (see [`parse`]).
+pub fn parse_bytes(bytes: &[u8], file: &Path) -> Result<Mesh, MeshError> {
+    let mut files = vec![file.to_path_buf()];
+    let mut lines = Vec::new();
+    split(bytes, 0, &mut files, &mut lines, 0)?;
     build(&files, &lines)
 }
 
@@ -50,36 +68,69 @@ fn collect(
     lines: &mut Vec<Line>,
     depth: usize,
 ) -> Result<(), MeshError> {
-    let text = read_bytes(path)?;
-    let text = String::from_utf8_lossy(&text);
+    let bytes = read_bytes(path)?;
     files.push(path.to_path_buf());
     let fi = files.len() - 1;
-    split(&text, fi, files, lines, depth)
+    split(&bytes, fi, files, lines, depth)
+}
+
+/// The card text of one line: the bytes before any `$` comment, which must
+/// be UTF-8 without control characters (tabs are expanded later).
+fn line_body<'b>(raw: &'b [u8], file: &Path, number: usize) -> Result<&'b str, MeshError> {
+    let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
+    let body = &raw[..raw.iter().position(|&b| b == b'$').unwrap_or(raw.len())];
+    let bad = |message: String| MeshError::Syntax {
+        file: file.to_path_buf(),
+        line: number,
+        card: "text".into(),
+        message,
+    };
+    if let Some(col) = body
+        .iter()
+        .position(|&b| b < 0x20 && b != b'\t' && b != b'\r')
+    {
+        return Err(bad(format!(
+            "control byte 0x{:02x} at column {} (binary data, not a bulk data deck?)",
+            body[col],
+            col + 1
+        )));
+    }
+    std::str::from_utf8(body).map_err(|e| {
+        bad(format!(
+            "byte 0x{:02x} at column {} is not UTF-8 (only comments may hold other encodings)",
+            body[e.valid_up_to()],
+            e.valid_up_to() + 1
+        ))
+    })
 }
 
 fn split(
-    text: &str,
+    bytes: &[u8],
     fi: usize,
     files: &mut Vec<PathBuf>,
     lines: &mut Vec<Line>,
     depth: usize,
 ) -> Result<(), MeshError> {
-    let has_begin = text.lines().any(|l| {
-        l.trim_start()
-            .to_ascii_uppercase()
-            .starts_with("BEGIN BULK")
+    let raw_lines = || bytes.split(|&b| b == b'\n');
+    let has_begin = raw_lines().any(|l| {
+        let start = l
+            .iter()
+            .position(|b| !b.is_ascii_whitespace())
+            .unwrap_or(l.len());
+        l[start..].len() >= 10 && l[start..start + 10].eq_ignore_ascii_case(b"BEGIN BULK")
     });
     let mut in_bulk = !has_begin;
-    for (i, raw) in text.lines().enumerate() {
+    for (i, raw) in raw_lines().enumerate() {
         let number = i + 1;
-        let body = raw.split('$').next().unwrap_or("");
-        let upper = body.trim().to_ascii_uppercase();
         if !in_bulk {
+            let upper = String::from_utf8_lossy(raw).trim().to_ascii_uppercase();
             if upper.starts_with("BEGIN BULK") {
                 in_bulk = true;
             }
             continue;
         }
+        let body = line_body(raw, &files[fi], number)?;
+        let upper = body.trim().to_ascii_uppercase();
         if upper.starts_with("ENDDATA") {
             break;
         }
@@ -237,6 +288,9 @@ pub fn parse_real(s: &str) -> Option<f64> {
     if let Ok(v) = t.parse::<f64>() {
         return Some(v);
     }
+    if !t.is_ascii() {
+        return None;
+    }
     let p = t[1..].rfind(['+', '-'])? + 1;
     if t[..p].ends_with(['E', 'e']) {
         return None;
@@ -246,6 +300,8 @@ pub fn parse_real(s: &str) -> Option<f64> {
 
 struct Ctx<'a> {
     files: &'a [PathBuf],
+    /// Bulk data lines of the deck: no id range can name more GRIDs.
+    lines: usize,
 }
 
 impl Ctx<'_> {
@@ -337,6 +393,17 @@ impl Ctx<'_> {
                         format!("THRU range {lo}..{hi} is empty"),
                     ));
                 }
+                if (hi - lo) as u64 >= self.lines as u64 {
+                    return Err(self.syntax(
+                        c,
+                        k + 1,
+                        Some(id),
+                        format!(
+                            "THRU range {lo}..{hi} spans more ids than the deck has lines ({})",
+                            self.lines
+                        ),
+                    ));
+                }
                 let line = c.fields[k].1;
                 out.extend((lo + 1..=hi).map(|g| (g, line)));
                 k += 2;
@@ -404,10 +471,16 @@ struct Deck<'c> {
     raw_rbe2: Vec<(&'c Card, i64, (i64, usize), IdList)>,
     raw_spc: Vec<(&'c Card, i64, Vec<u8>, IdList)>,
     raw_set: Vec<(&'c Card, i64, IdList)>,
+    /// CBAR / CROD / PLOTEL: (card, id, property id, two grids).
+    raw_lines: Vec<(&'c Card, i64, Option<i64>, [(i64, usize); 2])>,
+    raw_rbe3: Vec<(&'c Card, i64, IdList)>,
 }
 
 fn build(files: &[PathBuf], lines: &[Line]) -> Result<Mesh, MeshError> {
-    let ctx = Ctx { files };
+    let ctx = Ctx {
+        files,
+        lines: lines.len(),
+    };
     let cards = cards(files, lines)?;
     let mut deck = Deck::default();
     for c in &cards {
@@ -417,6 +490,8 @@ fn build(files: &[PathBuf], lines: &[Line]) -> Result<Mesh, MeshError> {
             "PSHELL" => deck.pshell(&ctx, c)?,
             "MAT1" => deck.mat1(&ctx, c)?,
             "RBE2" => deck.rbe2(&ctx, c)?,
+            "RBE3" => deck.rbe3(&ctx, c)?,
+            "CBAR" | "CROD" | "PLOTEL" => deck.line_element(&ctx, c)?,
             "SPC1" => {
                 let sid = ctx.req_int(c, 0, "set id", None)?;
                 let comps = ctx.components(c, 1, sid)?;
@@ -440,13 +515,23 @@ fn build(files: &[PathBuf], lines: &[Line]) -> Result<Mesh, MeshError> {
                     file: files[c.file].clone(),
                     line: c.line,
                     card: name.to_string(),
-                    message: "card is not supported by the shell model (GRID, CQUAD4, CTRIA3, PSHELL, MAT1, RBE2, SPC1, SET1 are)".into(),
+                    message: "card is not supported by the shell model (GRID, CQUAD4, CTRIA3, PSHELL, MAT1, RBE2, RBE3, SPC1, SET1; CBAR, CROD, PLOTEL as sets are)".into(),
                 });
             }
             _ => {}
         }
     }
-    deck.resolve(files)
+    let lines_read = lines.last().map_or(0, |l| l.number);
+    let mesh = deck.resolve(files)?;
+    if mesh.nodes.is_empty() {
+        return Err(MeshError::Syntax {
+            file: files[0].clone(),
+            line: lines_read.max(1),
+            card: "GRID".into(),
+            message: "the deck has no GRID cards (not NASTRAN bulk data?)".into(),
+        });
+    }
+    Ok(mesh)
 }
 
 impl<'c> Deck<'c> {
@@ -511,6 +596,9 @@ impl<'c> Deck<'c> {
         let nn = if c.name == "CQUAD4" { 4 } else { 3 };
         let eid = ctx.req_int(c, 0, "element id", None)?;
         let pid = ctx.int(c, 1, "PID", Some(eid))?.unwrap_or(eid);
+        if u32::try_from(pid).is_err() {
+            return Err(ctx.syntax(c, 1, Some(eid), format!("PID {pid} is out of range")));
+        }
         let mut grids = Vec::new();
         for g in 0..nn {
             let gid = ctx.req_int(c, 2 + g, &format!("G{}", g + 1), Some(eid))?;
@@ -548,6 +636,75 @@ impl<'c> Deck<'c> {
             pid,
             grids,
         });
+        Ok(())
+    }
+
+    /// CBAR, CROD (EID PID GA GB …) or PLOTEL (EID G1 G2): a line that
+    /// carries a node set (its property's group), not structure.
+    fn line_element(&mut self, ctx: &Ctx<'_>, c: &'c Card) -> Result<(), MeshError> {
+        let eid = ctx.req_int(c, 0, "element id", None)?;
+        let (pid, g0) = if c.name == "PLOTEL" {
+            (None, 1)
+        } else {
+            (Some(ctx.int(c, 1, "PID", Some(eid))?.unwrap_or(eid)), 2)
+        };
+        let ga = ctx.req_int(c, g0, "GA", Some(eid))?;
+        let gb = ctx.req_int(c, g0 + 1, "GB", Some(eid))?;
+        if let Some(first) = self.elem_line.insert(eid, c.line) {
+            return Err(MeshError::Duplicate {
+                file: ctx.files[c.file].clone(),
+                line: c.line,
+                card: c.name.clone(),
+                id: eid as u64,
+                first_line: first,
+            });
+        }
+        let at = |k: usize| c.fields[k].1;
+        self.raw_lines
+            .push((c, eid, pid, [(ga, at(g0)), (gb, at(g0 + 1))]));
+        Ok(())
+    }
+
+    /// RBE3: EID, blank, REFGRID, REFC, then groups of (weight, components,
+    /// grids…); the independent grids become a node set.
+    fn rbe3(&mut self, ctx: &Ctx<'_>, c: &'c Card) -> Result<(), MeshError> {
+        let eid = ctx.req_int(c, 0, "element id", None)?;
+        ctx.req_int(c, 2, "REFGRID", Some(eid))?;
+        let mut grids = Vec::new();
+        let mut k = 4;
+        while k < c.fields.len() {
+            let t = ctx.text(c, k).to_ascii_uppercase();
+            if t == "UM" || t == "ALPHA" {
+                break;
+            }
+            if t.is_empty() {
+                k += 1;
+                continue;
+            }
+            // A weight (a real), then its components, then grids.
+            ctx.real(c, k, "WT", Some(eid))?;
+            ctx.components(c, k + 1, eid)?;
+            k += 2;
+            while k < c.fields.len() {
+                let t = ctx.text(c, k);
+                if t.is_empty() {
+                    k += 1;
+                    continue;
+                }
+                if t.contains('.')
+                    || t.eq_ignore_ascii_case("UM")
+                    || t.eq_ignore_ascii_case("ALPHA")
+                {
+                    break;
+                }
+                grids.push((ctx.req_int(c, k, "G", Some(eid))?, c.fields[k].1));
+                k += 1;
+            }
+        }
+        if grids.is_empty() {
+            return Err(ctx.syntax(c, 4, Some(eid), "no independent grids".into()));
+        }
+        self.raw_rbe3.push((c, eid, grids));
         Ok(())
     }
 
@@ -645,6 +802,8 @@ impl<'c> Deck<'c> {
             raw_rbe2,
             raw_spc,
             raw_set,
+            raw_lines,
+            raw_rbe3,
             ..
         } = self;
         let undefined =
@@ -702,12 +861,56 @@ impl<'c> Deck<'c> {
                 id: e.eid as u64,
             });
         }
+        // Property groups: the nodes of the shells and lines of each id.
+        let mut by_pid: BTreeMap<i64, (BTreeSet<usize>, Vec<usize>)> = BTreeMap::new();
+        for (i, e) in mesh.elements.iter().enumerate() {
+            let g = by_pid.entry(i64::from(e.property)).or_default();
+            g.0.extend(e.nodes[..e.kind.node_count()].iter().copied());
+            g.1.push(i);
+        }
+        for &(c, eid, pid, ends) in &raw_lines {
+            let a = node(c, eid, ends[0])?;
+            let b = node(c, eid, ends[1])?;
+            mesh.lines.push(LineElement {
+                nodes: [a, b],
+                mid: None,
+                id: eid as u64,
+            });
+            if let Some(pid) = pid {
+                by_pid.entry(pid).or_default().0.extend([a, b]);
+            }
+        }
+        for (pid, (nodes, elements)) in by_pid {
+            mesh.groups.insert(
+                format!("pid{pid}"),
+                Group {
+                    nodes: nodes.into_iter().collect(),
+                    elements,
+                },
+            );
+        }
+        for (c, eid, grids) in &raw_rbe3 {
+            let nodes = grids
+                .iter()
+                .map(|&g| node(c, *eid, g))
+                .collect::<Result<Vec<_>, _>>()?;
+            mesh.groups
+                .entry(format!("rbe3_{eid}"))
+                .or_default()
+                .nodes
+                .extend(nodes);
+        }
         for (c, eid, gn, slaves) in &raw_rbe2 {
             let master = node(c, *eid, *gn)?;
             let slaves = slaves
                 .iter()
                 .map(|&g| node(c, *eid, g))
                 .collect::<Result<Vec<_>, _>>()?;
+            mesh.groups
+                .entry(format!("rbe2_{eid}"))
+                .or_default()
+                .nodes
+                .extend(slaves.iter().copied());
             mesh.rbe2.push(Rbe2 {
                 id: *eid as u64,
                 master,
