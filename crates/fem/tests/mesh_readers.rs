@@ -751,7 +751,7 @@ fn bad_inputs_are_errors_not_panics() {
         ("thru.bdf", b"GRID,1,,0.,0.,0.\nSET1,1,1,THRU,999999999999\n".to_vec(), "thru.bdf:2: SET1 1: THRU range 1..999999999999 spans more ids than the deck has lines (2)".into()),
         ("utf8.bdf", "GRID,1,,é5,0.,0.\n".as_bytes().to_vec(), "utf8.bdf:1: GRID 1: X1 'é5' is not a real number".into()),
         ("neg.bdf", b"GRID,-4,,0.,0.,0.\n".to_vec(), "neg.bdf:1: GRID: grid id -4 must be a positive integer".into()),
-        ("type.msh", format!("{GMSH22_HEAD}$Nodes\n1\n1 0 0 0\n$EndNodes\n$Elements\n1\n1 4294967299 2 1 1 1\n$EndElements\n").into_bytes(), "type.msh:11: $Elements element 1: element type 4294967299 is not supported".into()),
+        ("type.msh", format!("{GMSH22_HEAD}$Nodes\n1\n1 0 0 0\n$EndNodes\n$Elements\n1\n1 4294967299 2 1 1 1\n$EndElements\n").into_bytes(), "type.msh:10: $Elements element 1: element type 4294967299 is not supported".into()),
         ("ent.msh", b"$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Entities\n1 0 0 0\n1 0 0 0 1e300 5\n$EndEntities\n".to_vec(), "ent.msh:6: $Entities: entity announces 1e300 physical tags but lists fewer".into()),
     ];
     for (name, bytes, want) in &cases {
