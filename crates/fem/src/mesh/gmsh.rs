@@ -536,7 +536,10 @@ impl Sections {
                     return Err(c.err(
                         ln,
                         section,
-                        format!("entity announces {np} physical tags but lists fewer"),
+                        format!(
+                            "entity announces {} physical tags but lists fewer",
+                            shown(t.split_whitespace().nth(at).unwrap_or(""))
+                        ),
                     ));
                 }
                 let np = np as usize;
