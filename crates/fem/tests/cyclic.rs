@@ -436,3 +436,82 @@ fn algebra_case(around: usize, along: usize, cross_harmonics: &[usize]) {
     let err = (0..nd).fold(0.0f64, |m, i| m.max((x[(i, 0)] - via[i]).abs()));
     assert!(err < 1e-10 * scale, "static solve {err:e} of {scale:e}");
 }
+
+/// The clamped tube of `clamped_tube` with every coordinate replaced by
+/// `round(x)` (the value a reader gets back from the text a writer put).
+fn rounded_tube(around: usize, along: usize, round: &dyn Fn(f64) -> f64) -> Tube {
+    let mut mesh = generate(&TubeSpec::new(R, L, around, along)).unwrap();
+    for p in &mut mesh.nodes {
+        for v in p.iter_mut() {
+            *v = round(*v);
+        }
+    }
+    let (c, _) = clamp_by_rbe2(&mut mesh).unwrap();
+    let model = ShellModel::new(mesh, ShellSection::new(STEEL, THICKNESS));
+    let asm = Assembly::new(&model).unwrap();
+    let red = Reduction::new(&model.mesh.nodes, &c).unwrap();
+    let k = red.reduce_matrix(&asm.stiffness(&model).unwrap()).unwrap();
+    let m = red.reduce_matrix(&asm.mass(&model).unwrap()).unwrap();
+    Tube { model, red, k, m }
+}
+
+/// A coordinate as an 8-character NASTRAN small field holds it, the way
+/// gmsh writes it: the most decimals that fit ("-0.03862", "0.014779").
+fn small_field(v: f64) -> f64 {
+    let t = (0..=7)
+        .rev()
+        .map(|d| format!("{v:.d$}"))
+        .find(|t| t.len() <= 8)
+        .unwrap();
+    clonk_fem::mesh::nastran::parse_real(&t).unwrap()
+}
+
+#[test]
+fn periodic_to_the_precision_of_the_file() {
+    // Reference: the exactly generated tube (coordinates to the last bit),
+    // solved by the harmonic solver. Rewritten with 8 significant digits
+    // (`{:.7e}`, what a NASTRAN deck of 8-digit reals gives back), the
+    // rings are periodic only to ~5e-8 relative; detection must still find
+    // the same 16 sectors, and the lowest frequencies must agree to 1e-6
+    // relative (the geometry changes by ~1e-8, the frequencies by as much).
+    let (around, along) = (16, 8);
+    let exact = clamped_tube(around, along, None);
+    let exact_cyc = detect(&exact).unwrap();
+    assert_eq!(exact_cyc.sectors(), around);
+    let want = Want::First(12);
+    let f_exact = exact_cyc.solve(&EigenOptions::new(want)).unwrap();
+    let eight = |v: f64| format!("{v:.7e}").parse::<f64>().unwrap();
+    type Rounding<'a> = &'a dyn Fn(f64) -> f64;
+    let cases: [(&str, Rounding, f64); 2] = [
+        ("8 significant digits", &eight, 1e-6),
+        // Small field as gmsh writes it keeps 4 to 6 digits (5e-6 m on a
+        // 38.62 mm radius, 1.3e-4 relative): frequencies to 1e-3.
+        ("8-character small field", &small_field, 1e-3),
+    ];
+    for (what, round, ftol) in cases {
+        let t = rounded_tube(around, along, round);
+        // The rounding did change the geometry (else the case proves nothing).
+        let moved = (t.model.mesh.nodes.iter().zip(&exact.model.mesh.nodes))
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(moved > around * along, "{what}: only {moved} nodes moved");
+        let cyc = detect(&t).unwrap_or_else(|e| panic!("{what}: not detected periodic: {e}"));
+        assert_eq!(cyc.sectors(), around, "{what}");
+        let f = cyc.solve(&EigenOptions::new(want)).unwrap();
+        for (j, (a, b)) in f
+            .modes
+            .eigenvalues
+            .iter()
+            .zip(&f_exact.modes.eigenvalues)
+            .enumerate()
+        {
+            // ω = √λ: frequencies agree to half the eigenvalue's difference.
+            let df = rel(a.sqrt(), b.sqrt());
+            assert!(
+                df < ftol,
+                "{what}: mode {j}: f off by {df:.2e} (mismatch {:.2e})",
+                cyc.mismatch
+            );
+        }
+    }
+}

@@ -68,6 +68,27 @@ fn diagonal_block_mismatch(
     worst
 }
 
+/// Relative precision of the coordinates as written: half a unit in the
+/// last of the most significant digits any coordinate needs (the shortest
+/// decimal that gives back its double). A generated or 17-digit mesh gives
+/// ~1e-16; one written with 8 significant digits (NASTRAN small field,
+/// gmsh's `%g`) 5e-8, so its symmetry holds only to that precision.
+pub(crate) fn coordinate_precision(points: &[[f64; 3]]) -> f64 {
+    let mut digits = 1;
+    for v in points.iter().flatten() {
+        if *v == 0.0 || !v.is_finite() {
+            continue;
+        }
+        let s = format!("{:e}", v.abs());
+        let mantissa = s.split('e').next().unwrap_or("");
+        digits = digits.max(mantissa.bytes().filter(u8::is_ascii_digit).count());
+        if digits >= 17 {
+            break;
+        }
+    }
+    0.5 * 10f64.powi(1 - digits as i32)
+}
+
 fn gcd(a: usize, b: usize) -> usize {
     if b == 0 {
         a
@@ -112,7 +133,17 @@ impl Cyclic {
             size = size.max(z.abs()).max(r);
             cyl.push((z, r, y.atan2(x).rem_euclid(2.0 * PI), n));
         }
-        let tol = 1e-7 * size.max(f64::MIN_POSITIVE);
+        // Tolerances: the fixed ones of an exactly periodic mesh, widened to
+        // the precision the coordinates were written with (an absolute
+        // error of up to `noise` on every coordinate).
+        let cmax = points.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        let noise = 10.0 * coordinate_precision(&points) * cmax;
+        let tol = (1e-7 * size).max(4.0 * noise).max(f64::MIN_POSITIVE);
+        // K and M of a mesh whose nodes are off by `noise` are periodic to
+        // about noise / (element size); the finest spacing is at least
+        // size / 1e3 for the meshes this is meant for, so 1e4 · noise /
+        // size bounds it with a margin of 10.
+        let matrix_tol = 1e-9f64.max(1e4 * noise / size.max(f64::MIN_POSITIVE));
         if cyl.iter().any(|c| c.1 <= tol * 10.0) {
             return Err(NotCyclic::NodeOnAxis);
         }
@@ -153,7 +184,7 @@ impl Cyclic {
                     d.min(2.0 * PI - d)
                 })
                 .fold(0.0, f64::max);
-            if worst > 1e-6 {
+            if worst > 1e-6f64.max(4.0 * noise / ring[0].1) {
                 return Err(NotCyclic::Uneven {
                     z: ring[0].0,
                     r: ring[0].1,
@@ -177,14 +208,14 @@ impl Cyclic {
             // node's 6×6 diagonal block of K is invariant under the
             // rotation, so it must repeat from sector to sector.
             let worst = diagonal_block_mismatch(k, &rings, &node_dofs, nsec);
-            if worst.is_nan() || worst > 1e-9 {
+            if worst.is_nan() || worst > matrix_tol {
                 last = NotCyclic::Matrix {
                     matrix: "K",
                     mismatch: worst,
                 };
                 continue;
             }
-            match Self::with_order(k, m, &rings, &node_dofs, nsec, o, a) {
+            match Self::with_order(k, m, &rings, &node_dofs, nsec, o, a, matrix_tol) {
                 Ok(c) => return Ok(c),
                 Err(e @ NotCyclic::Matrix { .. }) => last = e,
                 Err(e) => return Err(e),
@@ -195,6 +226,7 @@ impl Cyclic {
 
     /// The cyclic system of `nsec` sectors on the given rings, checked
     /// against `K` and `M`.
+    #[allow(clippy::too_many_arguments)]
     fn with_order(
         k: SparseColMatRef<'_, usize, f64>,
         m: SparseColMatRef<'_, usize, f64>,
@@ -203,6 +235,7 @@ impl Cyclic {
         nsec: usize,
         o: Vector3<f64>,
         a: Vector3<f64>,
+        matrix_tol: f64,
     ) -> Result<Self, NotCyclic> {
         // Orbits: in a ring of c = p·N nodes, orbit t holds nodes t + p·k.
         let mut dof_of = Vec::new();
@@ -236,10 +269,19 @@ impl Cyclic {
         };
         cyc.k_terms = cyc.terms(k);
         cyc.m_terms = cyc.terms(m);
+        // A mesh periodic only to the precision of its coordinates: the
+        // circulant read from sector 0 alone is off by that much, which
+        // the low (bending) modes feel magnified by ‖K‖ / λ. The average
+        // over all sectors is the nearest circulant, whose eigenvalues
+        // differ from those of K only to second order.
+        if cyc.check(k, &cyc.k_terms).max(cyc.check(m, &cyc.m_terms)) > 1e-9 {
+            cyc.k_terms = cyc.terms_averaged(k);
+            cyc.m_terms = cyc.terms_averaged(m);
+        }
         for (name, mat, terms) in [("K", k, &cyc.k_terms), ("M", m, &cyc.m_terms)] {
             let mismatch = cyc.check(mat, terms);
             cyc.mismatch = cyc.mismatch.max(mismatch);
-            if mismatch.is_nan() || mismatch > 1e-9 {
+            if mismatch.is_nan() || mismatch > matrix_tol {
                 return Err(NotCyclic::Matrix {
                     matrix: name,
                     mismatch,
@@ -299,6 +341,50 @@ impl Cyclic {
                     let f = r[(row, cp)];
                     if f != 0.0 {
                         *acc.entry((s as u32, base + cp as u32, k2)).or_insert(0.0) += v * f;
+                    }
+                }
+            }
+        }
+        let scale = acc.values().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut t: Vec<Term> = acc
+            .into_iter()
+            .filter(|(_, v)| v.abs() > 1e-15 * scale)
+            .map(|((row, col, d), v)| Term { row, col, d, v })
+            .collect();
+        t.sort_by_key(|t| (t.col, t.row, t.d));
+        t
+    }
+
+    /// The circulant blocks averaged over the columns of every sector
+    /// (both sides rotated to local axes): the nearest block-circulant.
+    fn terms_averaged(&self, a: SparseColMatRef<'_, usize, f64>) -> Vec<Term> {
+        let n = self.sectors;
+        let w = self.where_of();
+        let mut acc: HashMap<(u32, u32, u32), f64> = HashMap::new();
+        for s in 0..self.slots {
+            let c = s % 6;
+            let cbase = s - c + 3 * (c / 3);
+            for k0 in 0..n {
+                let col = self.dof_of[s * n + k0];
+                let rc = &self.rot[k0];
+                for (&i, &v) in a.row_idx_of_col_raw(col).iter().zip(a.val_of_col(col)) {
+                    let (s2, k2) = w[i];
+                    let c2 = (s2 % 6) as usize;
+                    let base = s2 - c2 as u32 + 3 * (c2 as u32 / 3);
+                    let r = &self.rot[k2 as usize];
+                    let d = ((k2 as usize + n - k0) % n) as u32;
+                    for cq in 0..3 {
+                        let g = rc[(c % 3, cq)];
+                        if g == 0.0 {
+                            continue;
+                        }
+                        for cp in 0..3 {
+                            let f = r[(c2 % 3, cp)];
+                            if f != 0.0 {
+                                *acc.entry(((cbase + cq) as u32, base + cp as u32, d))
+                                    .or_insert(0.0) += v * f * g / n as f64;
+                            }
+                        }
                     }
                 }
             }

@@ -448,6 +448,9 @@ const SKIPPED: &[&str] = &[
     "MAT2", "DOPTPRM", "NLPARM", "TABDMP1", "FREQ", "FREQ1", "TSTEP", "SPCADD", "MPCADD",
 ];
 
+/// A CBAR / CROD / PLOTEL: card, id, property id, two (grid, line).
+type RawLine<'c> = (&'c Card, i64, Option<i64>, [(i64, usize); 2]);
+
 /// An element card as read, before its grid ids are resolved.
 struct RawElem<'c> {
     card: &'c Card,
@@ -472,7 +475,7 @@ struct Deck<'c> {
     raw_spc: Vec<(&'c Card, i64, Vec<u8>, IdList)>,
     raw_set: Vec<(&'c Card, i64, IdList)>,
     /// CBAR / CROD / PLOTEL: (card, id, property id, two grids).
-    raw_lines: Vec<(&'c Card, i64, Option<i64>, [(i64, usize); 2])>,
+    raw_lines: Vec<RawLine<'c>>,
     raw_rbe3: Vec<(&'c Card, i64, IdList)>,
 }
 
