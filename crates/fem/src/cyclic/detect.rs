@@ -140,10 +140,9 @@ impl Cyclic {
         let noise = 10.0 * coordinate_precision(&points) * cmax;
         let tol = (1e-7 * size).max(4.0 * noise).max(f64::MIN_POSITIVE);
         // K and M of a mesh whose nodes are off by `noise` are periodic to
-        // about noise / (element size); the finest spacing is at least
-        // size / 1e3 for the meshes this is meant for, so 1e4 · noise /
-        // size bounds it with a margin of 10.
-        let matrix_tol = 1e-9f64.max(1e4 * noise / size.max(f64::MIN_POSITIVE));
+        // about noise / (element size) (2e-8 measured for 8 digits on the
+        // 16 × 8 test tube, where 100 · noise / size is 5e-5).
+        let matrix_tol = 1e-9f64.max(100.0 * noise / size.max(f64::MIN_POSITIVE));
         if cyl.iter().any(|c| c.1 <= tol * 10.0) {
             return Err(NotCyclic::NodeOnAxis);
         }
