@@ -712,7 +712,8 @@ pub fn diagnose(
             );
             s.delta_bic = Some(dbic);
             s.held_out_rms = Some(noise_ratio(&f.hold));
-            let explains = ssr0 - ssr1 >= EXCESS_EXPLAINED * (ssr0 - n_h).max(0.0);
+            let explains = ssr0 - ssr1 >= EXCESS_EXPLAINED * (ssr0 - n_h).max(0.0)
+                && constant_where_claimed(&record, &current_pred, &cands[ci]);
             if dbic < -10.0 && explains && best.as_ref().is_none_or(|b| dbic < b.2) {
                 best = Some((ci, f, dbic));
             }
@@ -738,14 +739,16 @@ pub fn diagnose(
                 sensor_effects.push((*channel, *kind, f.values[f.values.len() - 1]));
             }
         }
-        current_fitted = f
-            .names
-            .iter()
-            .zip(&f.values)
-            .zip(&f.sigmas)
-            .take(f.n_recal)
-            .map(|((n, v), s)| (n.clone(), *v, *s))
-            .collect();
+        if matches!(c.effect, Effect::Element(_)) {
+            current_fitted = f
+                .names
+                .iter()
+                .zip(&f.values)
+                .zip(&f.sigmas)
+                .take(f.n_recal)
+                .map(|((n, v), s)| (n.clone(), *v, *s))
+                .collect();
+        }
         effect_values.insert(
             ci,
             (
@@ -1125,6 +1128,38 @@ fn score(
         .filter(|c| matches!(c.effect, Effect::Element(_)))
         .count();
     out
+}
+
+/// A sensor offset is a bias of the whole record: the channel's mean
+/// residual has the same sign, and is above its own scatter, in at least 8
+/// of the 10 time windows. A bias that appears only where the motion stops
+/// (a joint that sticks) is physics, not the sensor. Other candidates pass.
+fn constant_where_claimed(record: &Record, pred: &[Vec<f64>], c: &Candidate) -> bool {
+    let Effect::Sensor {
+        channel,
+        kind: SensorEffect::Offset,
+    } = c.effect
+    else {
+        return true;
+    };
+    let ch = &record.channels[channel];
+    let n = record.time.len();
+    let means: Vec<(f64, f64)> = (0..record::BLOCKS)
+        .map(|b| {
+            let (a, z) = (b * n / record::BLOCKS, (b + 1) * n / record::BLOCKS);
+            let m = (a..z)
+                .map(|i| ch.measured[i] - pred[channel][i])
+                .sum::<f64>()
+                / (z - a).max(1) as f64;
+            (m, ch.sigma / ((z - a).max(1) as f64).sqrt())
+        })
+        .collect();
+    let total: f64 = means.iter().map(|m| m.0).sum();
+    means
+        .iter()
+        .filter(|(m, e)| m.signum() == total.signum() && m.abs() > 3.0 * e)
+        .count()
+        >= 8
 }
 
 /// The prediction of the current model (the screening's reference).
