@@ -22,6 +22,7 @@
 //! Torrence & Compo (1998) BAMS 79(1) for the Morlet transform; Fyfe &
 //! Munck (1997) MSSP 11(2) for computed order tracking.
 
+pub mod acquisition;
 pub mod cwt;
 pub mod error;
 pub mod order;
