@@ -207,7 +207,15 @@ impl ForceElement for AppliedForce {
 }
 
 /// Torsional spring–damper about marker i's z axis:
-/// torque on j `−(k (θ − θ0) + c θ̇) z_i`, opposite on i.
+/// torque on j `−T(θ − θ0, θ̇) z_i`, opposite on i, with
+/// `T(θ, θ̇) = k d + k3 d³ + c θ̇` on the elastic deflection `d`.
+///
+/// With a free play (`lash` b > 0, total) the spring takes the deflection
+/// beyond it, `d = θ − b/2` for θ > b/2, `θ + b/2` for θ < −b/2, 0 inside,
+/// and the damping acts only in contact (d ≠ 0): no torque at all inside
+/// the gap. Without free play (b = 0) `d = θ` and the damping acts
+/// everywhere. `k3 = cubic` hardens (> 0) the spring; with b = k3 = 0 it is
+/// the linear `k (θ − θ0) + c θ̇`, evaluated as such.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RotationalSpringDamper {
     name: String,
@@ -218,6 +226,10 @@ pub struct RotationalSpringDamper {
     pub c: f64,
     /// Free twist angle \[rad\].
     pub theta0: f64,
+    /// Total free play b \[rad\] (≥ 0), centred on `theta0`.
+    pub lash: f64,
+    /// Cubic stiffness k3 \[N m/rad³\].
+    pub cubic: f64,
 }
 
 impl RotationalSpringDamper {
@@ -230,7 +242,50 @@ impl RotationalSpringDamper {
             k,
             c,
             theta0: 0.0,
+            lash: 0.0,
+            cubic: 0.0,
         }
+    }
+
+    /// With a total free play `lash` \[rad\] and a cubic stiffness
+    /// `cubic` \[N m/rad³\].
+    #[must_use]
+    pub fn with_lash_cubic(mut self, lash: f64, cubic: f64) -> Self {
+        self.lash = lash;
+        self.cubic = cubic;
+        self
+    }
+
+    /// Elastic deflection d of a twist `th` (from `theta0`): `th` less the
+    /// half free play beyond it, 0 inside the gap.
+    pub fn deflection(&self, th: f64) -> f64 {
+        let h = 0.5 * self.lash;
+        if h <= 0.0 {
+            th
+        } else if th > h {
+            th - h
+        } else if th < -h {
+            th + h
+        } else {
+            0.0
+        }
+    }
+
+    /// Torque magnitude `k d + k3 d³ + c θ̇` at twist `th` (from `theta0`)
+    /// and rate `thd`, and its derivatives with respect to both.
+    pub fn torque_law(&self, th: f64, thd: f64) -> (f64, f64, f64) {
+        if self.lash == 0.0 && self.cubic == 0.0 {
+            return (self.k * th + self.c * thd, self.k, self.c);
+        }
+        let d = self.deflection(th);
+        if self.lash > 0.0 && d == 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        (
+            self.k * d + self.cubic * d * d * d + self.c * thd,
+            self.k + 3.0 * self.cubic * d * d,
+            self.c,
+        )
     }
 }
 
@@ -243,7 +298,7 @@ impl ForceElement for RotationalSpringDamper {
     }
     fn wrenches(&self, _t: f64, s: &[MarkerState], out: &mut [Wrench]) {
         let (th, thd, z) = twist(&s[0], &s[1]);
-        let tq = z * (self.k * (th - self.theta0) + self.c * thd);
+        let tq = z * self.torque_law(th - self.theta0, thd).0;
         out[0] = Wrench {
             force: V3::zeros(),
             torque: tq,

@@ -14,6 +14,9 @@
 //! with the law parameters `value`, `to`, `amplitude` → `law.value`, `from`
 //! → `law.from`, `frequency` → `law.frequency`; `gear_pair.N.<field>`,
 //! `coupler.N.ratio`; `gravity.x|y|z` → the `[model]` gravity list.
+//! The optional `lash`, `cubic` (rotational spring dampers) and
+//! `stribeck_speed` (friction) are added when the file does not give them,
+//! in deg, N m/rad^3 and rad/s.
 //!
 //! ```
 //! let text = r#"
@@ -67,16 +70,33 @@ const INERTIA: [(&str, usize); 6] = [
     ("xz", 5),
 ];
 
-const FORCE_FIELDS: [&str; 9] = [
+const FORCE_FIELDS: [&str; 12] = [
     "stiffness",
     "damping",
     "preload",
+    "lash",
+    "cubic",
+    "stribeck_speed",
     "torque",
     "coefficient",
     "static_ratio",
     "smoothing",
     "mass",
     "radius",
+];
+
+/// Optional force keys whose absence means a default that a value can be
+/// written over: (key, the force kind that has it, the unit a new entry is
+/// written in, SI per that unit).
+const INSERTABLE: [(&str, &str, &str, f64); 3] = [
+    (
+        "lash",
+        "rotational_spring_damper",
+        "deg",
+        std::f64::consts::PI / 180.0,
+    ),
+    ("cubic", "rotational_spring_damper", "N m/rad^3", 1.0),
+    ("stribeck_speed", "friction", "rad/s", 1.0),
 ];
 
 const GEAR_FIELDS: [&str; 4] = ["backlash", "stiffness", "mesh_damping", "restitution"];
@@ -172,6 +192,25 @@ impl ModelText {
         }
         let place = place_of(path).map_err(err)?;
         let table = self.table_mut(&place).map_err(err)?;
+        if let [Key::Name(k)] = place.keys.as_slice() {
+            if let Some((_, kind, unit, per)) = INSERTABLE.iter().find(|x| x.0 == *k) {
+                if !table.contains_key(k) {
+                    // Absent: the default (0, or the derived Stribeck speed)
+                    // is replaced by a new entry in the key's usual unit.
+                    if table.get("kind").and_then(Item::as_str) != Some(*kind) {
+                        return Err(err(format!("`{k}` belongs to a `{kind}` force")));
+                    }
+                    let mut t = toml_edit::InlineTable::new();
+                    t.insert("value", Value::from(format!("{} {unit}", short(si / per))));
+                    t.insert(
+                        "provenance",
+                        Value::from(format!("{provenance}; was not given")),
+                    );
+                    table.insert(k, Item::Value(Value::InlineTable(t)));
+                    return Ok(());
+                }
+            }
+        }
         write_value(table, &place.keys, si, provenance).map_err(err)
     }
 

@@ -324,17 +324,26 @@ pub enum ForceKind {
         axis: [f64; 3],
         law: Law,
     },
-    /// On the coordinate of a single-axis joint.
+    /// On the coordinate of a single-axis joint. With `lash` b > 0 the
+    /// spring acts on the deflection beyond the free play,
+    /// d = θ − b/2 (θ > b/2), θ + b/2 (θ < −b/2), 0 inside, and the torque is
+    /// `k d + cubic d³ + c θ̇`, the damping acting only in contact (d ≠ 0);
+    /// with b = 0 it is `k θ + cubic θ³ + c θ̇` everywhere.
     RotationalSpringDamper {
         joint: usize,
         stiffness: f64,
         damping: f64,
         preload: f64,
+        /// Total free play (rad), 0: none.
+        lash: f64,
+        /// Cubic stiffness (N m/rad³), 0: linear.
+        cubic: f64,
     },
     /// Torsional spring–damper about `axis` (world) between parts `i` and
     /// `j` that need not share a joint (seed 000 eq. 2: k12, c12 between
     /// two bodies on their own bearings): torque `k θ + c θ̇ + preload`,
     /// θ the rotation of `i` relative to `j` about the axis.
+    /// `lash` and `cubic` as for [`ForceKind::RotationalSpringDamper`].
     TorsionalSpringDamper {
         i: MarkerRef,
         j: MarkerRef,
@@ -342,6 +351,10 @@ pub enum ForceKind {
         stiffness: f64,
         damping: f64,
         preload: f64,
+        /// Total free play (rad), 0: none.
+        lash: f64,
+        /// Cubic stiffness (N m/rad³), 0: linear.
+        cubic: f64,
     },
     /// Between two markers along the line joining them.
     SpringDamper {
@@ -359,13 +372,17 @@ pub enum ForceKind {
         damping: [f64; 6],
     },
     /// Dry friction on a single-axis joint: kinetic torque `torque` or
-    /// `coefficient` × the normal load of gear pair `normal_from`.
+    /// `coefficient` × the normal load of gear pair `normal_from`; the
+    /// static level is `static_ratio` × the kinetic one, decaying to it as
+    /// `exp(−(ω/stribeck_speed)²)`.
     Friction {
         joint: usize,
         torque: Option<f64>,
         coefficient: Option<f64>,
         normal_from: Option<usize>,
         static_ratio: f64,
+        /// Stribeck speed (rad/s); `None`: 10 × `smoothing`.
+        stribeck_speed: Option<f64>,
         /// Speed scale of the tanh regularisation (rad/s).
         smoothing: f64,
     },
@@ -410,6 +427,21 @@ impl SensorQuantity {
             .map_or("", |(n, _)| n)
     }
 
+    /// The dimension of its values.
+    pub fn dim(self) -> crate::units::Dim {
+        use crate::units::Dim;
+        match self {
+            SensorQuantity::Angle => Dim::ANGLE,
+            SensorQuantity::AngularVelocity => Dim::ANGULAR_VELOCITY,
+            SensorQuantity::AngularAcceleration => Dim::new(0, 0, -2, 1),
+            SensorQuantity::Displacement | SensorQuantity::MeshDeflection => Dim::LENGTH,
+            SensorQuantity::Velocity => Dim::VELOCITY,
+            SensorQuantity::Acceleration => Dim::ACCELERATION,
+            SensorQuantity::Torque => Dim::TORQUE,
+            SensorQuantity::Force => Dim::FORCE,
+        }
+    }
+
     /// The SI unit of its values, as channels and files write it.
     pub fn si_unit(self) -> &'static str {
         match self {
@@ -451,6 +483,33 @@ pub struct Sensor {
     pub quantity: SensorQuantity,
     pub target: SensorTarget,
     pub direction: Option<[f64; 3]>,
+    /// The acquisition chain of the channel; `None`: the ideal signal.
+    pub acquisition: Option<Acquisition>,
+}
+
+/// A sensor's acquisition chain (SI): low-pass filter, then
+/// `gain · x + offset`, then a pure delay.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Acquisition {
+    /// Butterworth low-pass: (order 1..=8, −3 dB cutoff in Hz).
+    pub filter: Option<(u32, f64)>,
+    /// Pure delay (s), ≥ 0.
+    pub delay_s: f64,
+    pub gain: f64,
+    /// Offset in the SI unit of the sensor quantity.
+    pub offset: f64,
+}
+
+impl Default for Acquisition {
+    /// The identity chain.
+    fn default() -> Self {
+        Acquisition {
+            filter: None,
+            delay_s: 0.0,
+            gain: 1.0,
+            offset: 0.0,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

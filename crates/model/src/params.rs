@@ -6,8 +6,10 @@
 //! - `gear_pair.<name>.{backlash,stiffness,mesh_damping,restitution}`
 //!   (the optional ones only when the gear pair gives them)
 //! - `force.<name>.<field>`: `stiffness`, `damping`, `preload` of spring
-//!   dampers; `stiffness.<k>` / `damping.<k>` (k = 0..5) of bushings;
-//!   `torque`, `coefficient`, `static_ratio`, `smoothing` of friction;
+//!   dampers, and `lash` (rad), `cubic` (N m/rad³) of rotational ones;
+//!   `stiffness.<k>` / `damping.<k>` (k = 0..5) of bushings;
+//!   `torque`, `coefficient`, `static_ratio`, `smoothing` of friction, and
+//!   `stribeck_speed` when the friction gives it;
 //!   `coefficient`, `mass`, `radius` of road loads; `value` of a torque or
 //!   force with a constant law, `from`/`to` of ramp, step and release laws,
 //!   `amplitude`/`frequency` of harmonic laws
@@ -118,17 +120,23 @@ fn entries(model: &mut Model) -> Vec<(String, &mut f64)> {
                 stiffness,
                 damping,
                 preload,
+                lash,
+                cubic,
                 ..
             }
             | ForceKind::TorsionalSpringDamper {
                 stiffness,
                 damping,
                 preload,
+                lash,
+                cubic,
                 ..
             } => {
                 out.push(push("stiffness", stiffness));
                 out.push(push("damping", damping));
                 out.push(push("preload", preload));
+                out.push(push("lash", lash));
+                out.push(push("cubic", cubic));
             }
             ForceKind::SpringDamper {
                 stiffness, damping, ..
@@ -150,6 +158,7 @@ fn entries(model: &mut Model) -> Vec<(String, &mut f64)> {
                 torque,
                 coefficient,
                 static_ratio,
+                stribeck_speed,
                 smoothing,
                 ..
             } => {
@@ -160,6 +169,9 @@ fn entries(model: &mut Model) -> Vec<(String, &mut f64)> {
                     out.push(push("coefficient", c));
                 }
                 out.push(push("static_ratio", static_ratio));
+                if let Some(w) = stribeck_speed.as_mut() {
+                    out.push(push("stribeck_speed", w));
+                }
                 out.push(push("smoothing", smoothing));
             }
             ForceKind::RoadLoad {
@@ -222,11 +234,15 @@ fn non_negative(path: &str) -> bool {
             | "radius"
             | "smoothing"
             | "static_ratio"
+            | "stribeck_speed"
+            | "lash"
+            | "cubic"
     ) || (path.starts_with("part.") && matches!(last, "xx" | "yy" | "zz"))
 }
 
 /// Sets parameter `path` to `value` (SI). Rejects non-finite values and
-/// negative masses, stiffnesses, dampings, backlash and principal inertias.
+/// negative masses, stiffnesses (linear and cubic), dampings, backlash,
+/// lash and principal inertias.
 pub fn set(model: &mut Model, path: &str, value: f64) -> Result<(), ParamError> {
     let bad = |reason| ParamError::BadValue {
         model: model.name.clone(),

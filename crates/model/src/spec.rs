@@ -446,13 +446,15 @@ pub struct LawSpec {
 /// `[[force]]`: a force element. Which keys apply depends on `kind`:
 /// - `torque`, `force`: `i` (part or marker), `axis`, `law`; reaction on `j`.
 /// - `rotational_spring_damper`: `joint` (revolute) or `i`, `j` and `axis`;
-///   `stiffness` (N m/rad), `damping` (N m s/rad), `preload`.
+///   `stiffness` (N m/rad), `damping` (N m s/rad), `preload`; optional
+///   `lash` (total free play, an angle) and `cubic` (N m/rad^3).
 /// - `spring_damper`: `i`, `j` markers; `stiffness`, `damping`, `length`.
 /// - `bushing`: `i`, `j`; `stiffness` and `damping` as 6-vectors
 ///   (three translational, three rotational).
 /// - `friction`: `joint`; `coefficient`, `torque` (constant kinetic level)
 ///   or `normal_from` (a gear pair whose load scales it), `static_ratio`,
-///   `smoothing` (rad/s).
+///   `stribeck_speed` (rad/s, decay of the static peak; default 10 ×
+///   `smoothing`), `smoothing` (rad/s).
 /// - `road_load`: `joint` or `i`; `coefficient` (rolling), `mass`,
 ///   `radius`.
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -476,6 +478,12 @@ pub struct ForceSpec {
     pub damping: Option<Quantity>,
     #[serde(default)]
     pub preload: Option<Quantity>,
+    /// Total free play of a rotational spring damper (an angle).
+    #[serde(default)]
+    pub lash: Option<Quantity>,
+    /// Cubic stiffness of a rotational spring damper (N m/rad^3).
+    #[serde(default)]
+    pub cubic: Option<Quantity>,
     #[serde(default)]
     pub length: Option<Quantity>,
     #[serde(default)]
@@ -490,6 +498,9 @@ pub struct ForceSpec {
     pub normal_from: Option<Name>,
     #[serde(default)]
     pub static_ratio: Option<Quantity>,
+    /// Speed over which friction decays from static to kinetic (rad/s).
+    #[serde(default)]
+    pub stribeck_speed: Option<Quantity>,
     #[serde(default)]
     pub smoothing: Option<Quantity>,
     #[serde(default)]
@@ -522,8 +533,42 @@ pub struct SensorSpec {
     /// Measuring direction in the world frame.
     #[serde(default)]
     pub direction: Option<Vector>,
+    /// The acquisition chain the channel passes through (filter, gain,
+    /// offset, delay); none: the ideal signal.
+    #[serde(default)]
+    pub acquisition: Option<AcquisitionSpec>,
     #[serde(default)]
     pub description: Option<String>,
+}
+
+/// `acquisition = { filter = "butterworth", order = 4, cutoff = "1 kHz",
+/// delay = "0.5 ms", gain = 1.02, offset = "0.1 N m" }` of a sensor: every
+/// key optional. The signal is low-pass filtered (causal Butterworth of
+/// `order` at `cutoff`), scaled by `gain`, shifted by `offset` (in the
+/// sensor quantity's unit) and delayed by `delay`.
+#[derive(Clone, Debug, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct AcquisitionSpec {
+    /// `"butterworth"` (the only filter), or `"none"`.
+    #[serde(default)]
+    pub filter: Option<Spanned<String>>,
+    /// Filter order, 1..=8 (default 2).
+    #[serde(default)]
+    pub order: Option<Spanned<i64>>,
+    /// −3 dB frequency of the filter.
+    #[serde(default)]
+    pub cutoff: Option<Quantity>,
+    /// Pure delay (default 0).
+    #[serde(default)]
+    pub delay: Option<Quantity>,
+    /// Gain (default 1).
+    #[serde(default)]
+    pub gain: Option<Quantity>,
+    /// Offset added after the gain, in the quantity's unit (default 0).
+    #[serde(default)]
+    pub offset: Option<Quantity>,
+    #[serde(default)]
+    pub provenance: Option<String>,
 }
 
 /// `[[load_case]]`: what a run does.

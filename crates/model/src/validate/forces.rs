@@ -19,6 +19,18 @@ struct ForceItem<'a> {
     kspan: Range<usize>,
 }
 
+/// N m/rad³, the unit of a cubic torsional stiffness.
+const CUBIC_TORSIONAL_STIFFNESS: Dim = Dim::new(1, 2, -2, -3);
+
+/// The terms of a rotational spring damper (SI).
+struct Torsion {
+    k: f64,
+    c: f64,
+    preload: f64,
+    lash: f64,
+    cubic: f64,
+}
+
 const FORCE_KINDS: [&str; 7] = [
     "torque",
     "force",
@@ -167,9 +179,10 @@ impl Validator {
         Some(x)
     }
 
-    /// Stiffness, damping (both default 0) and preload torque of a
-    /// rotational spring damper.
-    fn torsion_terms(&mut self, s: &Scope, f: &ForceItem) -> (f64, f64, f64) {
+    /// Stiffness, damping (both default 0), preload torque, lash (total free
+    /// play, an angle) and cubic stiffness (both default 0, non-negative)
+    /// of a rotational spring damper.
+    fn torsion_terms(&mut self, s: &Scope, f: &ForceItem) -> Torsion {
         let fs = f.fs;
         let k = self
             .nonneg(s, f, "stiffness", &fs.stiffness, Dim::TORSIONAL_STIFFNESS)
@@ -180,7 +193,19 @@ impl Validator {
         let preload = self
             .opt_quantity(s.src, &f.it, "preload", &fs.preload, Dim::TORQUE)
             .unwrap_or(0.0);
-        (k, c, preload)
+        let lash = self
+            .nonneg(s, f, "lash", &fs.lash, Dim::ANGLE)
+            .unwrap_or(0.0);
+        let cubic = self
+            .nonneg(s, f, "cubic", &fs.cubic, CUBIC_TORSIONAL_STIFFNESS)
+            .unwrap_or(0.0);
+        Torsion {
+            k,
+            c,
+            preload,
+            lash,
+            cubic,
+        }
     }
 
     /// `torque` or `force`: a law along an axis at marker `i`, reacted at
@@ -224,26 +249,30 @@ impl Validator {
             "a `rotational_spring_damper` between parts `i` and `j` needs an `axis` (or give `joint`)"
                 .to_string(),
         );
-        let (stiffness, damping, preload) = self.torsion_terms(s, f);
+        let t = self.torsion_terms(s, f);
         Some(ForceKind::TorsionalSpringDamper {
             i: i?,
             j: j?,
             axis: axis?,
-            stiffness,
-            damping,
-            preload,
+            stiffness: t.k,
+            damping: t.c,
+            preload: t.preload,
+            lash: t.lash,
+            cubic: t.cubic,
         })
     }
 
     /// `rotational_spring_damper` on a joint's coordinate.
     fn rotational_spring_damper(&mut self, s: &Scope, f: &ForceItem) -> Option<ForceKind> {
         let joint = self.force_joint(s, f);
-        let (stiffness, damping, preload) = self.torsion_terms(s, f);
+        let t = self.torsion_terms(s, f);
         Some(ForceKind::RotationalSpringDamper {
             joint: joint?,
-            stiffness,
-            damping,
-            preload,
+            stiffness: t.k,
+            damping: t.c,
+            preload: t.preload,
+            lash: t.lash,
+            cubic: t.cubic,
         })
     }
 
@@ -359,6 +388,21 @@ impl Validator {
                 ),
             );
         }
+        let stribeck_speed = self.opt_quantity(
+            src,
+            &f.it,
+            "stribeck_speed",
+            &fs.stribeck_speed,
+            Dim::ANGULAR_VELOCITY,
+        );
+        if stribeck_speed.is_some_and(|w| w <= 0.0) {
+            self.err(
+                src,
+                &fs.stribeck_speed.as_ref().unwrap().span,
+                f.it.clone(),
+                "`stribeck_speed` must be positive",
+            );
+        }
         let smoothing = self
             .opt_quantity(
                 src,
@@ -382,6 +426,7 @@ impl Validator {
             coefficient,
             normal_from,
             static_ratio,
+            stribeck_speed,
             smoothing,
         })
     }

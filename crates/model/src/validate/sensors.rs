@@ -3,8 +3,9 @@
 
 use super::{item, Scope, Validator};
 use crate::diag::did_you_mean;
-use crate::model::{Sensor, SensorQuantity, SensorTarget};
-use crate::spec::SensorSpec;
+use crate::model::{Acquisition, Sensor, SensorQuantity, SensorTarget};
+use crate::spec::{AcquisitionSpec, SensorSpec};
+use crate::units::Dim;
 
 impl Validator {
     /// The sensors that are complete, in file order.
@@ -37,11 +38,125 @@ impl Validator {
             .direction
             .as_ref()
             .and_then(|d| self.axis(s.src, &it, "direction", d));
+        let acquisition = match (&x.acquisition, quantity) {
+            (Some(a), Some(q)) => self.acquisition(s, &it, a, q),
+            _ => None,
+        };
         Some(Sensor {
             name: x.name.get_ref().clone(),
             quantity: quantity?,
             target: target?,
             direction,
+            acquisition,
+        })
+    }
+
+    /// The acquisition chain: a Butterworth low-pass (order 1..=8, default
+    /// 2, cutoff > 0 required), gain (default 1), offset in the quantity's
+    /// unit (default 0), delay ≥ 0 (default 0); all finite.
+    fn acquisition(
+        &mut self,
+        s: &Scope,
+        it: &str,
+        a: &AcquisitionSpec,
+        q: SensorQuantity,
+    ) -> Option<Acquisition> {
+        let src = s.src;
+        let before = self.errors.len();
+        let kind = a.filter.as_ref().map(|f| f.get_ref().as_str());
+        let wants_filter = match kind {
+            Some("butterworth") => true,
+            Some("none") => false,
+            Some(other) => {
+                let hint = did_you_mean(other, ["butterworth", "none"])
+                    .map(|c| format!("; did you mean `{c}`?"))
+                    .unwrap_or_default();
+                self.err(
+                    src,
+                    &a.filter.as_ref().unwrap().span(),
+                    it.to_string(),
+                    format!("unknown acquisition filter `{other}` (butterworth or none){hint}"),
+                );
+                false
+            }
+            // A cutoff or an order alone asks for the (only) filter.
+            None => a.cutoff.is_some() || a.order.is_some(),
+        };
+        let order = match &a.order {
+            Some(o) => {
+                let n = *o.get_ref();
+                if !(1..=8).contains(&n) {
+                    self.err(
+                        src,
+                        &o.span(),
+                        it.to_string(),
+                        format!("acquisition `order` must be 1..=8, got {n}"),
+                    );
+                }
+                n.clamp(1, 8) as u32
+            }
+            None => 2,
+        };
+        let cutoff = self.opt_quantity(src, it, "cutoff", &a.cutoff, Dim::FREQUENCY);
+        if let (Some(fc), Some(c)) = (cutoff, &a.cutoff) {
+            if fc <= 0.0 {
+                self.err(
+                    src,
+                    &c.span,
+                    it.to_string(),
+                    format!("acquisition `cutoff` must be positive, got {fc} Hz"),
+                );
+            }
+        }
+        let filter = if wants_filter {
+            match cutoff {
+                Some(fc) => Some((order, fc)),
+                None => {
+                    if a.cutoff.is_none() {
+                        let span = a
+                            .filter
+                            .as_ref()
+                            .map(|f| f.span())
+                            .or_else(|| a.order.as_ref().map(|o| o.span()))
+                            .unwrap_or_default();
+                        self.err(
+                            src,
+                            &span,
+                            it.to_string(),
+                            "an acquisition filter needs a `cutoff` frequency",
+                        );
+                    }
+                    None
+                }
+            }
+        } else {
+            None
+        };
+        let delay_s = self
+            .opt_quantity(src, it, "delay", &a.delay, Dim::TIME)
+            .unwrap_or(0.0);
+        if let (true, Some(d)) = (delay_s < 0.0, &a.delay) {
+            self.err(
+                src,
+                &d.span,
+                it.to_string(),
+                format!("acquisition `delay` must not be negative, got {delay_s} s"),
+            );
+        }
+        let gain = self
+            .opt_quantity(src, it, "gain", &a.gain, Dim::NONE)
+            .unwrap_or(1.0);
+        let offset = self
+            .opt_quantity(src, it, "offset", &a.offset, q.dim())
+            .unwrap_or(0.0);
+        if self.errors.len() > before {
+            return None;
+        }
+        Some(Acquisition {
+            filter,
+            delay_s,
+            gain,
+            offset,
         })
     }
 

@@ -154,15 +154,20 @@ pub(super) fn add_forces(
                 stiffness,
                 damping,
                 preload,
+                lash,
+                cubic,
             } => {
                 let jh = &joints[*joint];
                 let el = torsion(
                     &item,
-                    jh.marker_j,
-                    jh.marker_i,
-                    *stiffness,
-                    *damping,
-                    *preload,
+                    (jh.marker_j, jh.marker_i),
+                    Spring {
+                        k: *stiffness,
+                        c: *damping,
+                        preload: *preload,
+                        lash: *lash,
+                        cubic: *cubic,
+                    },
                     &f.name,
                 )?;
                 let probe = torque_probe(&el);
@@ -175,12 +180,21 @@ pub(super) fn add_forces(
                 stiffness,
                 damping,
                 preload,
+                lash,
+                cubic,
             } => {
                 let fr = frame_z(v3(*axis), None);
                 let pi = cx.point(*i);
                 let mi = cx.marker_at(&item, i.part, pi, fr)?;
                 let mj = cx.marker_at(&item, j.part, pi, fr)?;
-                let el = torsion(&item, mj, mi, *stiffness, *damping, *preload, &f.name)?;
+                let spring = Spring {
+                    k: *stiffness,
+                    c: *damping,
+                    preload: *preload,
+                    lash: *lash,
+                    cubic: *cubic,
+                };
+                let el = torsion(&item, (mj, mi), spring, &f.name)?;
                 let probe = torque_probe(&el);
                 (el, Some(probe))
             }
@@ -226,6 +240,7 @@ pub(super) fn add_forces(
                 coefficient,
                 normal_from,
                 static_ratio,
+                stribeck_speed,
                 smoothing,
             } => {
                 let level = FrictionLevel {
@@ -233,6 +248,7 @@ pub(super) fn add_forces(
                     coefficient: *coefficient,
                     normal_from: *normal_from,
                     static_ratio: *static_ratio,
+                    stribeck_speed: stribeck_speed.unwrap_or(10.0 * smoothing),
                     smoothing: *smoothing,
                 };
                 friction(&item, &f.name, *joint, &level, built, model)?
@@ -274,23 +290,33 @@ pub(super) fn add_forces(
     Ok(readouts)
 }
 
-/// A torsional spring–damper with preload `T0`: torque on j
-/// `−(k θ + c θ̇ + T0) z_i`, θ the twist of marker j about marker i.
-fn torsion(
-    item: &str,
-    mi: MarkerId,
-    mj: MarkerId,
+/// The terms of a rotational spring damper (SI).
+struct Spring {
     k: f64,
     c: f64,
     preload: f64,
+    lash: f64,
+    cubic: f64,
+}
+
+/// A torsional spring–damper with preload `T0`: torque on j
+/// `−(k θ + c θ̇ + T0) z_i`, θ the twist of marker j about marker i; with a
+/// lash or a cubic term, the law of [`RotationalSpringDamper`] about the
+/// free angle θ0 = −T0/k (a preload with a lash or a cubic term shifts the
+/// centre of the gap, it is not the torque at θ = 0 any more).
+fn torsion(
+    item: &str,
+    (mi, mj): (MarkerId, MarkerId),
+    sp: Spring,
     name: &str,
 ) -> Result<Arc<dyn ForceElement>, BuildError> {
-    let mut s = RotationalSpringDamper::new(name, mi, mj, k, c);
-    if preload != 0.0 {
-        if k <= 0.0 {
+    let mut s =
+        RotationalSpringDamper::new(name, mi, mj, sp.k, sp.c).with_lash_cubic(sp.lash, sp.cubic);
+    if sp.preload != 0.0 {
+        if sp.k <= 0.0 {
             return Err(unsupported(item, "a preload needs a positive stiffness"));
         }
-        s.theta0 = -preload / k;
+        s.theta0 = -sp.preload / sp.k;
     }
     Ok(Arc::new(s))
 }
@@ -360,6 +386,8 @@ struct FrictionLevel {
     coefficient: Option<f64>,
     normal_from: Option<usize>,
     static_ratio: f64,
+    /// Decay rate of the static peak (rad/s).
+    stribeck_speed: f64,
     smoothing: f64,
 }
 
@@ -391,14 +419,8 @@ fn friction(
                 ),
             ));
             };
-            if level.static_ratio != 1.0 {
-                return Err(unsupported(
-                    item.to_string(),
-                    "static friction with `normal_from`",
-                ));
-            }
             let ge = &gears[g].element;
-            let el = Arc::new(MeshFriction::new(
+            let kinetic = MeshFriction::new(
                 name,
                 [
                     ge.markers()[0],
@@ -410,7 +432,16 @@ fn friction(
                 side,
                 mu,
                 level.smoothing,
-            ));
+            );
+            let el: Arc<dyn ForceElement> = if level.static_ratio > 1.0 {
+                Arc::new(StribeckMeshFriction {
+                    kinetic,
+                    static_ratio: level.static_ratio,
+                    stribeck_speed: level.stribeck_speed,
+                })
+            } else {
+                Arc::new(kinetic)
+            };
             let k = if side == GearSide::Pinion { 0 } else { 1 };
             let probe = Probe::ElementTorque {
                 element: el.clone(),
@@ -424,7 +455,7 @@ fn friction(
             let jh = &joints[joint];
             let mut fr = FrictionTorque::new(name, jh.marker_j, jh.marker_i, t, level.smoothing);
             if level.static_ratio > 1.0 {
-                fr = fr.with_static(level.static_ratio * t, 10.0 * level.smoothing);
+                fr = fr.with_static(level.static_ratio * t, level.stribeck_speed);
             }
             let el = Arc::new(fr);
             let probe = Probe::ElementTorque {
@@ -437,4 +468,82 @@ fn friction(
         }
         _ => return Err(unsupported(item.to_string(), "friction without a level")),
     })
+}
+
+/// Seed 000 eq. 3 with a static peak: the load-dependent friction of
+/// [`MeshFriction`] with its coefficient raised at low speed,
+/// `μ(ω) = μ_k (1 + (r − 1) exp(−(ω/ω_s)²))`, `r` the static ratio,
+/// `ω_s` the Stribeck speed, so that
+/// `T_f = −μ(ω) |T_gear| tanh(ω/ω_r)` (the law of [`FrictionTorque`] with
+/// the level `μ_k |T_gear|`).
+#[derive(Debug, Clone)]
+struct StribeckMeshFriction {
+    kinetic: MeshFriction,
+    static_ratio: f64,
+    stribeck_speed: f64,
+}
+
+impl StribeckMeshFriction {
+    /// Index of the friction's gear (0 pinion, 1 wheel).
+    fn gear(&self) -> usize {
+        match self.kinetic.side {
+            GearSide::Pinion => 0,
+            GearSide::Wheel => 1,
+        }
+    }
+
+    /// μ(ω)/μ_k and its derivative in ω, at the gear's rate on its bearing.
+    fn factor(&self, s: &[MarkerState]) -> (f64, f64) {
+        let g = self.gear();
+        let z = s[2 * g].pose.axis(2);
+        let w = (s[2 * g + 1].omega - s[2 * g].omega).dot(&z);
+        let u = w / self.stribeck_speed;
+        let e = (-(u * u)).exp();
+        let r1 = self.static_ratio - 1.0;
+        (1.0 + r1 * e, -2.0 * r1 * u * e / self.stribeck_speed)
+    }
+}
+
+impl ForceElement for StribeckMeshFriction {
+    fn name(&self) -> &str {
+        self.kinetic.name()
+    }
+    fn markers(&self) -> &[MarkerId] {
+        self.kinetic.markers()
+    }
+    fn wrenches(&self, t: f64, s: &[MarkerState], out: &mut [Wrench]) {
+        self.kinetic.wrenches(t, s, out);
+        let (f, _) = self.factor(s);
+        for w in out.iter_mut().take(4) {
+            w.torque *= f;
+        }
+    }
+    /// The kinetic element's Jacobian scaled by μ(ω)/μ_k, plus the
+    /// speed dependence of the factor, `T_k f'(ω) ∂ω/∂ω_b` on the gear and
+    /// its bearing (the turning of the axis with the bearing, a term of
+    /// order ω·T, is left out: Newton's matrix needs no more).
+    fn jacobian(&self, t: f64, s: &[MarkerState], c_k: f64, c_c: f64, out: &mut [f64]) {
+        self.kinetic.jacobian(t, s, c_k, c_c, out);
+        let (f, df) = self.factor(s);
+        const N: usize = 24;
+        out[..N * N].iter_mut().for_each(|x| *x *= f);
+        if c_c == 0.0 || df == 0.0 {
+            return;
+        }
+        let g = self.gear();
+        let (tf, _) = self.kinetic.torque(s);
+        let z = s[2 * g].pose.axis(2);
+        // Torque on the gear z T(ω), on its bearing −z T(ω);
+        // ω = (ω_gear − ω_bearing)·z.
+        for (a, sa) in [(2 * g + 1, 1.0), (2 * g, -1.0)] {
+            for (b, sb) in [(2 * g + 1, 1.0), (2 * g, -1.0)] {
+                for r in 0..3 {
+                    for c in 0..3 {
+                        out[(6 * a + 3 + r) * N + 6 * b + 3 + c] -=
+                            c_c * sa * sb * z[r] * z[c] * tf * df;
+                    }
+                }
+            }
+        }
+    }
 }
