@@ -5,6 +5,14 @@
 //! generalized-α integrator lands exactly on each), and reads the sensors
 //! and the gear contact states after each chunk. A solver failure keeps
 //! every sample so far and is reported with its time and reason.
+//!
+//! Channels of sensors with an acquisition chain (`acquisition = { … }` of
+//! a `[[sensor]]`) are passed through it once the run ends (also a failed
+//! or interrupted one): Butterworth low-pass, gain, offset and delay of
+//! `clonk_signal::acquisition`, on the output grid. So [`RunOutput::channels`]
+//! of [`run_transient`] and [`run_until`], and the run file of
+//! `clonk simulate`, hold the acquired signals, as a test rig records them;
+//! [`Simulation::read_sensors_into`] and the modes stay ideal.
 
 use crate::build::{BuildError, InitialValues, Simulation};
 use clonk_gear::ContactState;
@@ -141,6 +149,7 @@ pub fn run_until(
         },
     )?;
     let rate = built.output_rate.unwrap_or(1000.0);
+    check_acquisition(built, rate)?;
     let n_out = ((t_end * rate) - 1e-9).ceil().max(1.0) as usize;
     let ns = built.sensors.len();
     let mut out = RunOutput {
@@ -239,9 +248,77 @@ pub fn run_until(
         progress(t_next);
         last_report = std::time::Instant::now();
     }
+    acquire(built, &mut out, rate)?;
     out.stats = gen.stats();
     out.wall_time = start.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// The chain of a sensor in the signal crate's plain numbers.
+fn chain(a: &clonk_model::model::Acquisition) -> clonk_signal::acquisition::Chain {
+    clonk_signal::acquisition::Chain {
+        filter: a.filter,
+        gain: a.gain,
+        offset: a.offset,
+        delay: a.delay_s,
+    }
+}
+
+/// Refuses, before the run, a filter the output rate cannot carry.
+fn check_acquisition(built: &Simulation, rate: f64) -> Result<(), BuildError> {
+    for s in &built.sensors {
+        if let Some((_, fc)) = s.acquisition.as_ref().and_then(|a| a.filter) {
+            if fc >= 0.5 * rate {
+                return Err(BuildError::Acquisition {
+                    sensor: s.name.clone(),
+                    reason: format!(
+                        "cutoff {fc} Hz is not below half the output rate ({rate} Hz) of load case `{}`; raise `output_rate`",
+                        built.case
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Passes each channel with an acquisition chain through it. The samples
+/// are on the grid k/rate except a last one at the end time when the
+/// duration is not a whole number of periods: the chain then runs on the
+/// grid extended by one sample (the ideal signal extrapolated linearly to
+/// it) and the acquired value at the end time is interpolated between the
+/// two grid samples around it.
+fn acquire(built: &Simulation, out: &mut RunOutput, rate: f64) -> Result<(), BuildError> {
+    let n = out.time.len();
+    let dt = 1.0 / rate;
+    let short_end = n >= 3 && {
+        let last = out.time[n - 1] - out.time[n - 2];
+        (last - dt).abs() > 1e-6 * dt
+    };
+    for (s, ch) in built.sensors.iter().zip(out.channels.iter_mut()) {
+        let Some(a) = &s.acquisition else { continue };
+        let c = chain(a);
+        let err = |e: clonk_signal::SignalError| BuildError::Acquisition {
+            sensor: s.name.clone(),
+            reason: e.to_string(),
+        };
+        if short_end {
+            let (t0, t1) = (out.time[n - 2], out.time[n - 1]);
+            let (x0, x1) = (ch[n - 2], ch[n - 1]);
+            let mut t: Vec<f64> = out.time[..n - 1].to_vec();
+            let mut x: Vec<f64> = ch[..n - 1].to_vec();
+            t.push(t0 + dt);
+            x.push(x0 + (x1 - x0) * dt / (t1 - t0));
+            let y = clonk_signal::acquisition::apply(&t, &x, &c).map_err(err)?;
+            let w = (t1 - t0) / dt;
+            let end = y[n - 2] + w * (y[n - 1] - y[n - 2]);
+            ch[..n - 1].copy_from_slice(&y[..n - 1]);
+            ch[n - 1] = end;
+        } else {
+            *ch = clonk_signal::acquisition::apply(&out.time, ch, &c).map_err(err)?;
+        }
+    }
+    Ok(())
 }
 
 /// One linearised mode in the model's joint coordinates.

@@ -74,6 +74,9 @@ pub enum BuildError {
         #[source]
         source: clonk_gear::GearError,
     },
+    /// A sensor's acquisition chain cannot run on the output sampling.
+    #[error("sensor `{sensor}`: acquisition: {reason}")]
+    Acquisition { sensor: String, reason: String },
     /// A flexible component's superelement file is missing or unusable.
     #[error("{at}: component `{component}`: {reason}")]
     Superelement {

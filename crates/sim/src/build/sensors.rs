@@ -89,6 +89,9 @@ pub struct SensorChannel {
     pub quantity: SensorQuantity,
     /// What it reads (`joint x`, `force y`, `part.marker`).
     pub target: String,
+    /// The acquisition chain [`crate::run_transient`] passes the channel
+    /// through (the model sensor's); `None`: the ideal signal.
+    pub acquisition: Option<clonk_model::model::Acquisition>,
     probe: Probe,
 }
 
@@ -226,6 +229,7 @@ pub(super) fn add_sensors(
             unit,
             quantity: q,
             target,
+            acquisition: s.acquisition.clone(),
             probe,
         });
     }
