@@ -362,3 +362,64 @@ fn short(v: f64) -> f64 {
     }
     v
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SPRING: &str = r#"
+[[force]]
+name = "shaft"
+kind = "rotational_spring_damper"
+joint = "j"
+stiffness = "21088.2 N m/rad"
+
+[[force]]
+name = "play"
+kind = "rotational_spring_damper"
+joint = "j"
+lash = "0.01 rad"
+
+[[force]]
+name = "bearing"
+kind = "friction"
+joint = "j"
+torque = "2 N m"
+"#;
+
+    // Reference: an absent lash, cubic or Stribeck speed is written as a
+    // new entry in deg, N m/rad^3 and rad/s (0.5° = π/360 rad reads back
+    // 0.5 deg); a given one keeps its unit (0.02 rad stays rad); a key of
+    // another kind is refused.
+    #[test]
+    fn lash_cubic_and_stribeck_speed_are_written() {
+        let mut doc = ModelText::parse(SPRING).unwrap();
+        doc.set("force.shaft.lash", 0.5f64.to_radians(), "fit")
+            .unwrap();
+        doc.set("force.shaft.cubic", 1e6, "fit").unwrap();
+        doc.set("force.play.lash", 0.02, "fit").unwrap();
+        doc.set("force.bearing.stribeck_speed", 0.05, "fit")
+            .unwrap();
+        let out = doc.to_string();
+        assert!(
+            out.contains(r#"lash = { value = "0.5 deg", provenance = "fit; was not given" }"#),
+            "{out}"
+        );
+        assert!(
+            out.contains(r#"cubic = { value = "1000000 N m/rad^3""#),
+            "{out}"
+        );
+        assert!(out.contains(r#"value = "0.02 rad""#), "{out}");
+        assert!(
+            out.contains(r#"stribeck_speed = { value = "0.05 rad/s""#),
+            "{out}"
+        );
+        let e = doc.set("force.bearing.lash", 0.1, "fit").unwrap_err();
+        assert!(e.to_string().contains("rotational_spring_damper"), "{e}");
+        // What is written reads back in SI.
+        let (si, _) = crate::units::parse_quantity("0.5 deg").unwrap();
+        assert!((si - 0.5f64.to_radians()).abs() < 1e-15);
+        let (_, d) = crate::units::parse_quantity("1000000 N m/rad^3").unwrap();
+        assert_eq!(d, crate::units::Dim::new(1, 2, -2, -3));
+    }
+}

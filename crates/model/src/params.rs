@@ -356,4 +356,23 @@ mod tests {
         assert!(set(&mut m, "force.static_torque.value", -150.0).is_ok());
         assert_eq!(names(&m).len(), names(&rig()).len());
     }
+
+    // Reference: a rotational spring damper offers `lash` and `cubic`
+    // (default 0: the file gives neither), set writes them, negative ones
+    // are refused; a friction offers `stribeck_speed` only when given.
+    #[test]
+    fn lash_and_cubic_are_parameters() {
+        let mut m = rig();
+        assert_eq!(get(&m, "force.driveshaft.lash").unwrap(), 0.0);
+        assert_eq!(get(&m, "force.driveshaft.cubic").unwrap(), 0.0);
+        set(&mut m, "force.driveshaft.lash", 0.01).unwrap();
+        set(&mut m, "force.driveshaft.cubic", 1e6).unwrap();
+        assert_eq!(get(&m, "force.driveshaft.lash").unwrap(), 0.01);
+        assert_eq!(get(&m, "force.driveshaft.cubic").unwrap(), 1e6);
+        for p in ["force.driveshaft.lash", "force.driveshaft.cubic"] {
+            let e = set(&mut m, p, -1.0).unwrap_err();
+            assert!(matches!(e, ParamError::BadValue { .. }), "{e}");
+        }
+        assert!(get(&m, "force.final_drive_friction.stribeck_speed").is_err());
+    }
 }
