@@ -11,6 +11,11 @@
 //! speeds), [`run`] integrates the transient or linearises about the start,
 //! and [`output`] writes the run and modes files.
 //!
+//! Sensors with an `acquisition` chain (Butterworth low-pass, gain, offset,
+//! delay; `clonk_signal::acquisition`) give acquired channels: every
+//! caller of [`run_transient`] / [`run_until`], `clonk simulate` among them,
+//! sees the signal as the rig's data acquisition would record it.
+//!
 //! [`component`] maps a component file onto the shell model of `clonk_fem`
 //! (for `clonk modes` and `clonk reduce`).
 //!
