@@ -561,3 +561,33 @@ impl ForceElement for RoadLoad {
         };
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Reference: the law of RotationalSpringDamper by hand. b = 0.2 rad,
+    // k = 100, k3 = 1e4, c = 3: inside |θ| ≤ 0.1 no torque (damping too);
+    // at θ = 0.3, θ̇ = 2: d = 0.2, T = 100·0.2 + 1e4·0.008 + 3·2 = 106,
+    // ∂T/∂θ = 100 + 3·1e4·0.04 = 1300; at θ = −0.3 the odd image −94 + 6.
+    // Without lash and cubic the linear law k θ + c θ̇ is evaluated as such
+    // (bit for bit).
+    #[test]
+    fn lash_and_cubic_law() {
+        let s = RotationalSpringDamper::new("s", MarkerId(0), MarkerId(1), 100.0, 3.0)
+            .with_lash_cubic(0.2, 1e4);
+        assert_eq!(s.torque_law(0.05, 7.0), (0.0, 0.0, 0.0));
+        assert_eq!(s.torque_law(-0.1, 7.0), (0.0, 0.0, 0.0));
+        let (t, dt, dc) = s.torque_law(0.3, 2.0);
+        assert!((t - 106.0).abs() < 1e-12 && (dt - 1300.0).abs() < 1e-9 && dc == 3.0);
+        let (t, _, _) = s.torque_law(-0.3, 2.0);
+        assert!((t - (-100.0 + 6.0)).abs() < 1e-12, "{t}");
+        let lin = RotationalSpringDamper::new("l", MarkerId(0), MarkerId(1), 21088.2, 0.7);
+        let (th, thd) = (0.0123456789, -3.21);
+        assert_eq!(lin.torque_law(th, thd).0, 21088.2 * th + 0.7 * thd);
+        // Cubic without lash: damping everywhere, d = θ.
+        let cub = RotationalSpringDamper::new("c", MarkerId(0), MarkerId(1), 100.0, 3.0)
+            .with_lash_cubic(0.0, 1e4);
+        assert!((cub.torque_law(0.0, 2.0).0 - 6.0).abs() < 1e-15);
+    }
+}
