@@ -207,7 +207,15 @@ impl ForceElement for AppliedForce {
 }
 
 /// Torsional spring–damper about marker i's z axis:
-/// torque on j `−(k (θ − θ0) + c θ̇) z_i`, opposite on i.
+/// torque on j `−T(θ − θ0, θ̇) z_i`, opposite on i, with
+/// `T(θ, θ̇) = k d + k3 d³ + c θ̇` on the elastic deflection `d`.
+///
+/// With a free play (`lash` b > 0, total) the spring takes the deflection
+/// beyond it, `d = θ − b/2` for θ > b/2, `θ + b/2` for θ < −b/2, 0 inside,
+/// and the damping acts only in contact (d ≠ 0): no torque at all inside
+/// the gap. Without free play (b = 0) `d = θ` and the damping acts
+/// everywhere. `k3 = cubic` hardens (> 0) the spring; with b = k3 = 0 it is
+/// the linear `k (θ − θ0) + c θ̇`, evaluated as such.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RotationalSpringDamper {
     name: String,
@@ -218,6 +226,10 @@ pub struct RotationalSpringDamper {
     pub c: f64,
     /// Free twist angle \[rad\].
     pub theta0: f64,
+    /// Total free play b \[rad\] (≥ 0), centred on `theta0`.
+    pub lash: f64,
+    /// Cubic stiffness k3 \[N m/rad³\].
+    pub cubic: f64,
 }
 
 impl RotationalSpringDamper {
@@ -230,7 +242,50 @@ impl RotationalSpringDamper {
             k,
             c,
             theta0: 0.0,
+            lash: 0.0,
+            cubic: 0.0,
         }
+    }
+
+    /// With a total free play `lash` \[rad\] and a cubic stiffness
+    /// `cubic` \[N m/rad³\].
+    #[must_use]
+    pub fn with_lash_cubic(mut self, lash: f64, cubic: f64) -> Self {
+        self.lash = lash;
+        self.cubic = cubic;
+        self
+    }
+
+    /// Elastic deflection d of a twist `th` (from `theta0`): `th` less the
+    /// half free play beyond it, 0 inside the gap.
+    pub fn deflection(&self, th: f64) -> f64 {
+        let h = 0.5 * self.lash;
+        if h <= 0.0 {
+            th
+        } else if th > h {
+            th - h
+        } else if th < -h {
+            th + h
+        } else {
+            0.0
+        }
+    }
+
+    /// Torque magnitude `k d + k3 d³ + c θ̇` at twist `th` (from `theta0`)
+    /// and rate `thd`, and its derivatives with respect to both.
+    pub fn torque_law(&self, th: f64, thd: f64) -> (f64, f64, f64) {
+        if self.lash == 0.0 && self.cubic == 0.0 {
+            return (self.k * th + self.c * thd, self.k, self.c);
+        }
+        let d = self.deflection(th);
+        if self.lash > 0.0 && d == 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        (
+            self.k * d + self.cubic * d * d * d + self.c * thd,
+            self.k + 3.0 * self.cubic * d * d,
+            self.c,
+        )
     }
 }
 
@@ -243,7 +298,7 @@ impl ForceElement for RotationalSpringDamper {
     }
     fn wrenches(&self, _t: f64, s: &[MarkerState], out: &mut [Wrench]) {
         let (th, thd, z) = twist(&s[0], &s[1]);
-        let tq = z * (self.k * (th - self.theta0) + self.c * thd);
+        let tq = z * self.torque_law(th - self.theta0, thd).0;
         out[0] = Wrench {
             force: V3::zeros(),
             torque: tq,
@@ -504,5 +559,35 @@ impl ForceElement for RoadLoad {
             force: V3::zeros(),
             torque: -z * (f * self.radius),
         };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Reference: the law of RotationalSpringDamper by hand. b = 0.2 rad,
+    // k = 100, k3 = 1e4, c = 3: inside |θ| ≤ 0.1 no torque (damping too);
+    // at θ = 0.3, θ̇ = 2: d = 0.2, T = 100·0.2 + 1e4·0.008 + 3·2 = 106,
+    // ∂T/∂θ = 100 + 3·1e4·0.04 = 1300; at θ = −0.3 the odd image −94 + 6.
+    // Without lash and cubic the linear law k θ + c θ̇ is evaluated as such
+    // (bit for bit).
+    #[test]
+    fn lash_and_cubic_law() {
+        let s = RotationalSpringDamper::new("s", MarkerId(0), MarkerId(1), 100.0, 3.0)
+            .with_lash_cubic(0.2, 1e4);
+        assert_eq!(s.torque_law(0.05, 7.0), (0.0, 0.0, 0.0));
+        assert_eq!(s.torque_law(-0.1, 7.0), (0.0, 0.0, 0.0));
+        let (t, dt, dc) = s.torque_law(0.3, 2.0);
+        assert!((t - 106.0).abs() < 1e-12 && (dt - 1300.0).abs() < 1e-9 && dc == 3.0);
+        let (t, _, _) = s.torque_law(-0.3, 2.0);
+        assert!((t - (-100.0 + 6.0)).abs() < 1e-12, "{t}");
+        let lin = RotationalSpringDamper::new("l", MarkerId(0), MarkerId(1), 21088.2, 0.7);
+        let (th, thd) = (0.0123456789, -3.21);
+        assert_eq!(lin.torque_law(th, thd).0, 21088.2 * th + 0.7 * thd);
+        // Cubic without lash: damping everywhere, d = θ.
+        let cub = RotationalSpringDamper::new("c", MarkerId(0), MarkerId(1), 100.0, 3.0)
+            .with_lash_cubic(0.0, 1e4);
+        assert!((cub.torque_law(0.0, 2.0).0 - 6.0).abs() < 1e-15);
     }
 }
