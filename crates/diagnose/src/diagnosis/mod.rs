@@ -628,7 +628,7 @@ pub fn diagnose(
             &record.fit,
         ))
         .max(f64::MIN_POSITIVE);
-        let screened: Vec<(usize, Option<(f64, Vec<f64>)>, usize)> = screen
+        let screened: Vec<Screened> = screen
             .par_iter()
             .map(|&ci| {
                 let quick = Options {
@@ -1161,6 +1161,10 @@ fn constant_where_claimed(record: &Record, pred: &[Vec<f64>], c: &Candidate) -> 
         .count()
         >= 8
 }
+
+/// A screened candidate: index, (share of the fitting residual removed,
+/// fitted values) when its fit ran, model runs.
+type Screened = (usize, Option<(f64, Vec<f64>)>, usize);
 
 /// The prediction of the current model (the screening's reference).
 fn current_pred_screen(
