@@ -33,6 +33,10 @@ struct Truth {
     coulomb: f64,
     /// Added to the recorded speed (rad/s).
     speed_offset: f64,
+    /// Total free play of the shaft (rad): no torque inside ±lash/2.
+    lash: f64,
+    /// Hardening term k3·d³ of the shaft (N m/rad³).
+    cubic: f64,
 }
 
 const NOMINAL: Truth = Truth {
@@ -40,6 +44,8 @@ const NOMINAL: Truth = Truth {
     damping: C,
     coulomb: 0.0,
     speed_offset: 0.0,
+    lash: 0.0,
+    cubic: 0.0,
 };
 
 fn torque(t: f64) -> f64 {
@@ -64,14 +70,38 @@ fn rates(tr: &Truth, t: f64, s: [f64; 3]) -> [f64; 3] {
     } else {
         (0.0, 0.0)
     };
-    let wd = (torque(t) - tr.stiffness * th - tr.damping * w - f) / J;
+    let wd = (torque(t) - shaft(tr, th, w) - f) / J;
     [w, wd, zd]
+}
+
+/// Shaft torque: a dead zone of total width `lash` (no torque, no damping
+/// inside it), then k d + k3 d³ + c ω in contact.
+fn shaft(tr: &Truth, th: f64, w: f64) -> f64 {
+    let h = tr.lash / 2.0;
+    let d = if th > h {
+        th - h
+    } else if th < -h {
+        th + h
+    } else {
+        return 0.0;
+    };
+    tr.stiffness * d + tr.cubic * d.powi(3) + tr.damping * w
+}
+
+/// The static deflection under the preload: k d + k3 d³ = T (Newton).
+fn static_angle(tr: &Truth) -> f64 {
+    let mut d = T_PRELOAD / tr.stiffness;
+    for _ in 0..50 {
+        d -= (tr.stiffness * d + tr.cubic * d.powi(3) - T_PRELOAD)
+            / (tr.stiffness + 3.0 * tr.cubic * d * d);
+    }
+    d + tr.lash / 2.0
 }
 
 /// The record: time, angle, speed at 2 kHz over 0.6 s, with noise.
 fn record(tr: &Truth, seed: u64) -> String {
     let h = 1e-5;
-    let mut s = [T_PRELOAD / tr.stiffness, 0.0, 0.0];
+    let mut s = [static_angle(tr), 0.0, 0.0];
     let mut rows: Vec<[f64; 3]> = vec![[0.0, s[0], s[1]]];
     for n in 0..60_000 {
         let t = n as f64 * h;
@@ -251,6 +281,39 @@ fn a_speed_offset_is_the_sensor_not_the_physics() {
     );
     let b = num(&r["verdict"][0]["parameters"]["offset"]);
     assert!((b / 0.05 - 1.0).abs() < 0.10, "offset {b}");
+}
+
+#[test]
+fn shaft_backlash_is_named_and_its_width_fitted() {
+    // 0.3° of total free play in the shaft; the rotor swings through it
+    // on every half period of the 0.57° decay after the release.
+    let lash = 0.3f64.to_radians();
+    let truth = Truth { lash, ..NOMINAL };
+    let (r, _) = diagnose("lash", &truth, 8);
+    let v = verdict(&r);
+    assert_eq!(v[0], ("backlash".to_string(), "shaft".to_string()), "{v:?}");
+    let b = num(&r["verdict"][0]["parameters"]["lash"]);
+    assert!((b / lash - 1.0).abs() < 0.10, "lash {b} rad against {lash}");
+    assert!(num(&r["nrmse_after"]) * 5.0 < num(&r["nrmse_before"]));
+}
+
+#[test]
+fn a_hardening_shaft_is_cubic_stiffness() {
+    // k3 = 2e6 N m/rad³: the cubic torque is 10 % of the linear one at the
+    // 0.01 rad of the preload.
+    let truth = Truth {
+        cubic: 2.0e6,
+        ..NOMINAL
+    };
+    let (r, _) = diagnose("cubic", &truth, 9);
+    let v = verdict(&r);
+    assert_eq!(
+        v[0],
+        ("cubic_stiffness".to_string(), "shaft".to_string()),
+        "{v:?}"
+    );
+    let k3 = num(&r["verdict"][0]["parameters"]["cubic"]);
+    assert!((k3 / 2.0e6 - 1.0).abs() < 0.10, "k3 {k3}");
 }
 
 #[test]

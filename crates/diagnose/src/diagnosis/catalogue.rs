@@ -19,9 +19,19 @@ use super::record::Record;
 pub enum Effect {
     /// A force element added to the model and to the load case.
     Element(Force),
+    /// A property of an existing force element that the nominal model has
+    /// at its "absent" value (a lash of 0, a cubic term of 0).
+    Property,
     /// A property of the acquisition of one compared channel (index into
     /// [`Record::channels`]).
     Sensor { channel: usize, kind: SensorEffect },
+}
+
+impl Effect {
+    /// Whether the effect is physics of the model (not of the recording).
+    pub fn is_physical(&self) -> bool {
+        !matches!(self, Effect::Sensor { .. })
+    }
 }
 
 /// How a recorded channel departs from the sensed quantity.
@@ -222,6 +232,7 @@ pub fn candidates(model: &Model, case: &str, record: &Record) -> Vec<Candidate> 
             absent: vec![0.0],
         });
     }
+    springs(model, case, &mut out);
     let dt = 1.0 / record.fs;
     for (k, c) in record.channels.iter().enumerate() {
         let sensor = |kind, param: Parameter, scale: f64, absent: f64| Candidate {
@@ -258,6 +269,64 @@ pub fn candidates(model: &Model, case: &str, record: &Record) -> Vec<Candidate> 
         ));
     }
     out
+}
+
+/// Backlash (a dead zone) and a hardening cubic term on each torsional
+/// spring of the load case that has neither: its `lash` (plausible size
+/// 0.5°) and `cubic` (plausible size: the cubic torque equals 10 % of the
+/// linear one at 1° of deflection, k3 = 0.1 k / (1°)²).
+fn springs(model: &Model, case: &str, out: &mut Vec<Candidate>) {
+    let Some(lc) = model.load_case(case) else {
+        return;
+    };
+    for &fi in &lc.forces {
+        let f = &model.forces[fi];
+        let (k, lash, cubic) = match f.kind {
+            ForceKind::RotationalSpringDamper {
+                stiffness,
+                lash,
+                cubic,
+                ..
+            }
+            | ForceKind::TorsionalSpringDamper {
+                stiffness,
+                lash,
+                cubic,
+                ..
+            } => (stiffness, lash, cubic),
+            _ => continue,
+        };
+        if k <= 0.0 {
+            continue;
+        }
+        let deg = std::f64::consts::PI / 180.0;
+        if lash == 0.0 {
+            out.push(Candidate {
+                physics: "backlash",
+                location: f.name.clone(),
+                effect: Effect::Property,
+                params: vec![
+                    Parameter::positive(&format!("force.{}.lash", f.name), 0.5 * deg)
+                        .with_typical(0.5 * deg),
+                ],
+                scale: vec![0.5 * deg],
+                absent: vec![0.0],
+            });
+        }
+        if cubic == 0.0 {
+            let k3 = 0.1 * k / (deg * deg);
+            out.push(Candidate {
+                physics: "cubic_stiffness",
+                location: f.name.clone(),
+                effect: Effect::Property,
+                params: vec![
+                    Parameter::positive(&format!("force.{}.cubic", f.name), k3).with_typical(k3)
+                ],
+                scale: vec![k3],
+                absent: vec![0.0],
+            });
+        }
+    }
 }
 
 /// Adds an element candidate's force to `model` and to load case `case`.

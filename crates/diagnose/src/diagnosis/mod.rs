@@ -611,10 +611,9 @@ pub fn diagnose(
         // that locks a joint is not).
         let screen: Vec<usize> = (0..cands.len())
             .filter(|&i| {
-                matches!(cands[i].effect, Effect::Element(_))
+                cands[i].effect.is_physical()
                     && !accepted.contains(&i)
                     && scored[i].sensitivity >= SENSITIVITY_FLOOR
-                    && scored[i].score > 0.01
             })
             .collect();
         progress(&format!(
@@ -635,25 +634,46 @@ pub fn diagnose(
                     max_iterations: 6,
                     ..opts.clone()
                 };
-                match fit_candidate(
+                // A coarse grid of sizes first (a lash or a cubic term moves
+                // the period, and the fitting residual has a minimum per
+                // wrapped phase), then the local fit from the best one.
+                let c0 = &cands[ci];
+                let mut best: Screened = (ci, None, 0);
+                let mut start = None::<(f64, f64)>;
+                if c0.params.len() == 1 {
+                    let grid: Vec<(f64, f64)> = GRID
+                        .par_iter()
+                        .filter_map(|&g| {
+                            let x = c0.absent[0] + g * c0.scale[0];
+                            let mut m = current.clone();
+                            catalogue::install(&mut m, input.case, c0);
+                            clonk_model::params::set(&mut m, &c0.params[0].name, x).ok()?;
+                            let sim = simulate(&m, input.case).ok()?;
+                            let p = predict_channels(&sim, &record, &sensor_effects);
+                            Some((x, ssr(&weighted(&record, &p, &record.fit))))
+                        })
+                        .collect();
+                    best.2 += GRID.len();
+                    start = grid.into_iter().min_by(|a, b| a.1.total_cmp(&b.1));
+                }
+                let mut c = c0.clone();
+                if let Some((x, _)) = start {
+                    c.params[0] = c.params[0].clone().starting_at(x);
+                }
+                if let Ok(f) = fit_candidate(
                     &current,
                     input.case,
                     &record,
-                    &cands[ci],
+                    &c,
                     &[],
                     &sensor_effects,
                     &quick,
                 ) {
-                    Ok(f) => {
-                        let fit_ssr = ssr(&weighted(&record, &f.pred, &record.fit));
-                        (
-                            ci,
-                            Some((1.0 - fit_ssr / fit_now, f.values.clone())),
-                            f.runs,
-                        )
-                    }
-                    Err(_) => (ci, None, 0),
+                    let share = 1.0 - ssr(&weighted(&record, &f.pred, &record.fit)) / fit_now;
+                    best.2 += f.runs;
+                    best.1 = Some((share, f.values.clone()));
                 }
+                best
             })
             .collect();
         let mut starts: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
@@ -713,7 +733,8 @@ pub fn diagnose(
             s.delta_bic = Some(dbic);
             s.held_out_rms = Some(noise_ratio(&f.hold));
             let explains = ssr0 - ssr1 >= EXCESS_EXPLAINED * (ssr0 - n_h).max(0.0)
-                && constant_where_claimed(&record, &current_pred, &cands[ci]);
+                && constant_where_claimed(&record, &current_pred, &cands[ci])
+                && present(&cands[ci], &f);
             if dbic < -10.0 && explains && best.as_ref().is_none_or(|b| dbic < b.2) {
                 best = Some((ci, f, dbic));
             }
@@ -726,7 +747,7 @@ pub fn diagnose(
         let c = &cands[ci];
         // Fold the accepted effect into the current model.
         match &c.effect {
-            Effect::Element(_) => {
+            Effect::Element(_) | Effect::Property => {
                 catalogue::install(&mut current, input.case, c);
                 for (n, v) in f.names.iter().zip(&f.values) {
                     if !n.starts_with("sensor.") {
@@ -739,7 +760,7 @@ pub fn diagnose(
                 sensor_effects.push((*channel, *kind, f.values[f.values.len() - 1]));
             }
         }
-        if matches!(c.effect, Effect::Element(_)) {
+        if c.effect.is_physical() {
             current_fitted = f
                 .names
                 .iter()
@@ -808,7 +829,7 @@ pub fn diagnose(
         let c = cands
             .iter()
             .find(|c| c.physics == s.physics && c.location == s.location);
-        let physical = c.is_some_and(|c| matches!(c.effect, Effect::Element(_)));
+        let physical = c.is_some_and(|c| c.effect.is_physical());
         if physical
             && s.sensitivity < SENSITIVITY_FLOOR
             && !verdict
@@ -855,10 +876,16 @@ pub fn diagnose(
         .map_err(|e| model_err(e.to_string()))?;
     }
     for &ci in &accepted {
-        let (v, _) = &effect_values[&ci];
+        let (v, sd) = &effect_values[&ci];
         if let Some(t) = catalogue::force_toml(&current, &cands[ci], v, &provenance) {
             doc.add_force(input.case, &t)
                 .map_err(|e| model_err(e.to_string()))?;
+        }
+        if matches!(cands[ci].effect, Effect::Property) {
+            for ((p, x), s) in cands[ci].params.iter().zip(v).zip(sd) {
+                doc.set(&p.name, *x, &format!("{provenance}, ± {s:.2e} (1σ)"))
+                    .map_err(|e| model_err(e.to_string()))?;
+            }
         }
     }
     let recalibration = recal
@@ -1069,6 +1096,18 @@ fn score(
                     catalogue::install(&mut m, case, c);
                     simulate(&m, case).map(|s| predict_channels(&s, record, &[]))
                 }
+                Effect::Property => {
+                    let mut m = model.clone();
+                    let set = c
+                        .params
+                        .iter()
+                        .zip(c.absent.iter().zip(&c.scale))
+                        .try_for_each(|(p, (a, d))| {
+                            clonk_model::params::set(&mut m, &p.name, a + d)
+                                .map_err(|e| e.to_string())
+                        });
+                    set.and_then(|()| simulate(&m, case).map(|s| predict_channels(&s, record, &[])))
+                }
                 Effect::Sensor { channel, kind } => Ok(predict_channels(
                     base,
                     record,
@@ -1123,10 +1162,7 @@ fn score(
             }
         })
         .collect();
-    *runs += cands
-        .iter()
-        .filter(|c| matches!(c.effect, Effect::Element(_)))
-        .count();
+    *runs += cands.iter().filter(|c| c.effect.is_physical()).count();
     out
 }
 
@@ -1161,6 +1197,24 @@ fn constant_where_claimed(record: &Record, pred: &[Vec<f64>], c: &Candidate) -> 
         .count()
         >= 8
 }
+
+/// Whether the fitted effect is there at all: some parameter departs from
+/// its "absent" value by more than 5 % of the plausible size and by more
+/// than twice its standard error. (A joint fit that improves only by moving
+/// the recalibrated entries, with the effect at nothing, names no physics.)
+fn present(c: &Candidate, f: &CandidateFit) -> bool {
+    c.absent
+        .iter()
+        .zip(&c.scale)
+        .zip(f.values[f.n_recal..].iter().zip(&f.sigmas[f.n_recal..]))
+        .any(|((a, d), (v, s))| {
+            let dep = (v - a).abs();
+            dep > 0.05 * d.abs() && (!s.is_finite() || dep > 2.0 * s)
+        })
+}
+
+/// Sizes tried by the screening grid, in units of the plausible size.
+const GRID: [f64; 8] = [0.1, 0.2, 0.35, 0.6, 1.0, 1.7, 3.0, 5.0];
 
 /// A screened candidate: index, (share of the fitting residual removed,
 /// fitted values) when its fit ran, model runs.
@@ -1200,7 +1254,7 @@ fn shortlist(scored: &[Scored], cands: &[Candidate], accepted: &[usize], n: usiz
     let elements = order
         .iter()
         .copied()
-        .filter(|i| matches!(cands[*i].effect, Effect::Element(_)))
+        .filter(|i| cands[*i].effect.is_physical())
         .take(n);
     let sensors = order
         .iter()
@@ -1239,7 +1293,7 @@ fn fit_candidate(
     let mut params: Vec<Parameter> = Vec::new();
     let mut n_recal = 0;
     match &c.effect {
-        Effect::Element(_) => {
+        Effect::Element(_) | Effect::Property => {
             for r in recal {
                 let v = clonk_model::params::get(current, &r.name).map_err(|e| e.to_string())?;
                 params.push(recal_parameter(current, &r.name, r.nominal).starting_at(v));
