@@ -84,11 +84,10 @@ impl Source {
 /// Why a model could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
-    #[error("cannot read {}: {source}", file.display())]
-    Io {
-        file: PathBuf,
-        source: std::io::Error,
-    },
+    /// The file could not be read: missing, not a regular file (a
+    /// device such as `/dev/zero`), over the size limit, or not UTF-8.
+    #[error("{}: cannot read: {reason}", file.display())]
+    Read { file: PathBuf, reason: String },
     /// The file is not valid TOML or does not have the model's shape.
     #[error("{0}")]
     Syntax(Diagnostic),
@@ -101,12 +100,12 @@ impl LoadError {
     /// All diagnostics of the error (one for I/O and syntax errors).
     pub fn diagnostics(&self) -> Vec<Diagnostic> {
         match self {
-            LoadError::Io { file, source } => vec![Diagnostic {
+            LoadError::Read { file, reason } => vec![Diagnostic {
                 file: file.clone(),
                 line: 0,
                 col: 0,
                 item: String::new(),
-                message: format!("cannot read: {source}"),
+                message: format!("cannot read: {reason}"),
             }],
             LoadError::Syntax(d) => vec![d.clone()],
             LoadError::Invalid(ds) => ds.clone(),

@@ -7,6 +7,11 @@ use crate::diag::Source;
 use crate::model::{Component, Interface, Location, Material, ModeSelection, OutputNode};
 use crate::spec::{ComponentFile, ComponentSpec, MaterialSpec, ModesSpec, Name};
 use crate::units::Dim;
+use serde_spanned::Spanned;
+use std::path::PathBuf;
+
+/// The largest mesh or superelement file a model may name (bytes).
+pub const MAX_DATA_FILE_BYTES: u64 = 4 << 30;
 
 /// No modes selected.
 const NO_MODES: ModeSelection = ModeSelection {
@@ -51,7 +56,8 @@ impl Validator {
                     comp.modes = self.modes(src, &item("component", &c.name), &c.name.span(), m);
                 }
                 if let Some(se) = &c.superelement {
-                    comp.superelement = Some(relative(&src.path, se.get_ref()));
+                    comp.superelement =
+                        Some(self.data_file(src, &item("component", &c.name), "superelement", se));
                 }
                 comp.declared = declared;
                 comp
@@ -144,10 +150,15 @@ impl Validator {
             .collect();
         let outputs = self.outputs(src, &it, c);
         let clamp = self.clamp(src, &it, c, &inames);
+        let mesh = c.mesh.as_ref().map(|m| self.data_file(src, &it, "mesh", m));
+        let superelement = c
+            .superelement
+            .as_ref()
+            .map(|m| self.data_file(src, &it, "superelement", m));
         Component {
             name: name.get_ref().clone(),
             source: src.path.clone(),
-            mesh: c.mesh.as_ref().map(|m| relative(&src.path, m.get_ref())),
+            mesh,
             thickness,
             material,
             modes,
@@ -155,15 +166,45 @@ impl Validator {
             interfaces,
             clamp,
             outputs,
-            superelement: c
-                .superelement
-                .as_ref()
-                .map(|m| relative(&src.path, m.get_ref())),
+            superelement,
             declared: Location {
                 file: src.path.clone(),
                 line: src.line_col(name.span().start).0,
             },
         }
+    }
+
+    /// A mesh or superelement file named by `key`, resolved against the
+    /// file that names it. It need not exist yet (`clonk reduce` makes
+    /// it), but if it does it must be a regular file of at most
+    /// [`MAX_DATA_FILE_BYTES`]: the readers read it whole, and `/dev/zero`
+    /// never ends.
+    fn data_file(&mut self, src: &Source, it: &str, key: &str, name: &Spanned<String>) -> PathBuf {
+        let path = relative(&src.path, name.get_ref());
+        if let Ok(meta) = std::fs::metadata(&path) {
+            let why = if meta.is_dir() {
+                Some("is a directory".to_string())
+            } else if !meta.is_file() {
+                Some("is not a regular file (a device, FIFO or socket)".to_string())
+            } else if meta.len() > MAX_DATA_FILE_BYTES {
+                Some(format!(
+                    "is {} MiB, more than the limit of {} MiB",
+                    meta.len() >> 20,
+                    MAX_DATA_FILE_BYTES >> 20
+                ))
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                self.err(
+                    src,
+                    &name.span(),
+                    it.to_string(),
+                    format!("`{key}` file {} {why}", path.display()),
+                );
+            }
+        }
+        path
     }
 
     /// `material = { E, nu, rho }`: all three, in range.

@@ -4,11 +4,54 @@ use crate::diag::{Diagnostic, LoadError, Source};
 use serde::de::DeserializeOwned;
 use std::path::Path;
 
+/// The largest model, component or gear file read (bytes). Real files are
+/// a few kB; the cap keeps a reference to `/dev/zero` or a huge file from
+/// exhausting memory.
+pub const MAX_TOML_BYTES: u64 = 16 << 20;
+
+/// Reads a text file of at most `cap` bytes: a directory, device, FIFO or
+/// socket is refused before reading (`/dev/zero` never ends), a larger
+/// file after reading `cap + 1` bytes, and a UTF-8 byte-order mark is
+/// dropped.
+pub fn read_text_capped(path: &Path, cap: u64) -> Result<String, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file (a device, FIFO or socket)"
+        };
+        return Err(format!("is {what}; a regular file is needed"));
+    }
+    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut bytes = Vec::new();
+    f.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > cap {
+        return Err(format!(
+            "is larger than the limit of {} MiB for this kind of file",
+            cap >> 20
+        ));
+    }
+    let bytes = match bytes.strip_prefix("\u{feff}".as_bytes()) {
+        Some(rest) => rest.to_vec(),
+        None => bytes,
+    };
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
 /// Reads and parses a TOML file into `T`; a parse error points into it.
 pub(crate) fn read_toml<T: DeserializeOwned>(path: &Path) -> Result<(T, Source), LoadError> {
-    let text = std::fs::read_to_string(path).map_err(|e| LoadError::Io {
+    let text = read_text_capped(path, MAX_TOML_BYTES).map_err(|reason| LoadError::Read {
         file: path.to_path_buf(),
-        source: e,
+        reason,
     })?;
     let src = Source::new(path, text);
     match toml::from_str::<T>(&src.text) {
