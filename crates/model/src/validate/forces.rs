@@ -337,12 +337,23 @@ impl Validator {
             );
             return None;
         }
-        if x.si.iter().any(|&c| c < 0.0) {
+        if let Some(why) =
+            x.si.iter()
+                .enumerate()
+                .find_map(|(i, &c)| super::values::unusable(&format!("{key}[{i}]"), c))
+        {
+            self.err(s.src, &x.span, f.it.clone(), why);
+            return None;
+        }
+        if let Some(i) = x.si.iter().position(|&c| c < 0.0) {
             self.err(
                 s.src,
                 &x.span,
                 f.it.clone(),
-                format!("`{key}` components must not be negative"),
+                format!(
+                    "`{key}` components must not be negative, got {key}[{i}] = {}",
+                    x.si[i]
+                ),
             );
         }
         Some([x.si[0], x.si[1], x.si[2], x.si[3], x.si[4], x.si[5]])

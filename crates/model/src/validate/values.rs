@@ -9,8 +9,29 @@ use crate::quantity::{Quantity, Vector};
 use crate::spec::{AngleText, AxisAngle, RotationSpec};
 use crate::units::Dim;
 
+/// The largest magnitude of a value in SI units. Stiffnesses, dampings,
+/// inertias and the like are multiplied together (and by step sizes) in
+/// the solvers: a value near `f64::MAX` overflows there and fails far from
+/// its cause ("SVD failed"). No physical driveline quantity comes near
+/// 1e30 in SI, so larger values are refused where they are written.
+pub const MAX_SI_MAGNITUDE: f64 = 1e30;
+
+/// Why `x` is not a usable value of `key`, if it is not.
+pub(super) fn unusable(key: &str, x: f64) -> Option<String> {
+    if !x.is_finite() {
+        Some(format!("`{key}` is not a finite number (got {x})"))
+    } else if x.abs() > MAX_SI_MAGNITUDE {
+        Some(format!(
+            "`{key}` = {x:e} in SI units is beyond the limit of ±{MAX_SI_MAGNITUDE:e}: products of such values overflow in the solver"
+        ))
+    } else {
+        None
+    }
+}
+
 impl Validator {
-    /// The SI value of a quantity of dimension `dim`, which must be finite.
+    /// The SI value of a quantity of dimension `dim`, which must be finite
+    /// and within ±[`MAX_SI_MAGNITUDE`].
     pub(super) fn quantity(
         &mut self,
         src: &Source,
@@ -20,16 +41,13 @@ impl Validator {
         dim: Dim,
     ) -> Option<f64> {
         match q.get(dim) {
-            Ok(v) if v.is_finite() => Some(v),
-            Ok(_) => {
-                self.err(
-                    src,
-                    &q.span,
-                    owner.to_string(),
-                    format!("`{key}` is not a finite number"),
-                );
-                None
-            }
+            Ok(v) => match unusable(key, v) {
+                None => Some(v),
+                Some(why) => {
+                    self.err(src, &q.span, owner.to_string(), why);
+                    None
+                }
+            },
             Err(e) => {
                 self.err(src, &q.span, owner.to_string(), format!("`{key}`: {e}"));
                 None
@@ -61,16 +79,17 @@ impl Validator {
         len: usize,
     ) -> Option<Vec<f64>> {
         match v.get(dim, len) {
-            Ok(x) if x.iter().all(|c| c.is_finite()) => Some(x),
-            Ok(_) => {
-                self.err(
-                    src,
-                    &v.span,
-                    owner.to_string(),
-                    format!("`{key}` has a component that is not a finite number"),
-                );
-                None
-            }
+            Ok(x) => match x
+                .iter()
+                .enumerate()
+                .find_map(|(i, &c)| unusable(&format!("{key}[{i}]"), c))
+            {
+                None => Some(x),
+                Some(why) => {
+                    self.err(src, &v.span, owner.to_string(), why);
+                    None
+                }
+            },
             Err(e) => {
                 self.err(src, &v.span, owner.to_string(), format!("`{key}`: {e}"));
                 None
