@@ -27,4 +27,4 @@ pub mod validate;
 pub use diag::{Diagnostic, LoadError};
 pub use gruebler::Bookkeeping;
 pub use model::Model;
-pub use validate::{load, load_component, load_gear_pair};
+pub use validate::{load, load_component, load_gear_pair, load_with_warnings};

@@ -7,6 +7,19 @@ use crate::model::{InitialState, IntegratorSettings, LoadCase, StepMode};
 use crate::spec::{IntegratorSpec, JointKind, LoadCaseSpec};
 use crate::units::Dim;
 
+/// The most output values a load case may record: samples (duration ×
+/// output rate, plus the first) × channels (each sensor, and time). The
+/// run allocates them up front; 2e8 values are 1.6 GB of f64.
+pub const MAX_OUTPUT_SAMPLES: f64 = 2e8;
+
+/// The output rate of a load case without `output_rate` (the simulation's
+/// default).
+const DEFAULT_OUTPUT_RATE: f64 = 1000.0;
+
+/// Above this many integrator steps (duration / step limit) `check` warns:
+/// at some µs of wall time per step such a run takes hours.
+pub const STEP_COUNT_WARNING: f64 = 1e7;
+
 impl Validator {
     /// The load cases, in file order.
     pub(super) fn load_cases(&mut self, s: &Scope) -> Vec<LoadCase> {
@@ -42,10 +55,24 @@ impl Validator {
         let speeds = self.initial_speeds(s, &it, lc);
         let output_rate =
             self.opt_quantity(src, &it, "output_rate", &lc.output_rate, Dim::FREQUENCY);
+        if let (Some(r), Some(q)) = (output_rate, &lc.output_rate) {
+            if r <= 0.0 {
+                self.err(
+                    src,
+                    &q.span,
+                    it.clone(),
+                    format!("output_rate must be positive, got {r} Hz"),
+                );
+            }
+        }
         let integrator = match &lc.integrator {
             Some(is) => self.integrator(src, &it, lc, is),
             None => IntegratorSettings::default(),
         };
+        if let Some(d) = duration.filter(|&d| d > 0.0) {
+            self.output_size(s, &it, lc, d, output_rate);
+            self.step_count(src, &it, lc, d, &integrator);
+        }
         LoadCase {
             name: lc.name.get_ref().clone(),
             duration: duration.unwrap_or(0.0),
@@ -54,6 +81,76 @@ impl Validator {
             speeds,
             output_rate,
             integrator,
+        }
+    }
+
+    /// The values the run will record, estimated before it allocates them;
+    /// refused above [`MAX_OUTPUT_SAMPLES`] with the estimate and the limit.
+    fn output_size(
+        &mut self,
+        s: &Scope,
+        it: &str,
+        lc: &LoadCaseSpec,
+        duration: f64,
+        rate: Option<f64>,
+    ) {
+        let r = rate.unwrap_or(DEFAULT_OUTPUT_RATE);
+        if r <= 0.0 {
+            return;
+        }
+        let channels = s.file.sensors.len() + 1;
+        let samples = (duration * r).ceil() + 1.0;
+        let values = samples * channels as f64;
+        if values > MAX_OUTPUT_SAMPLES {
+            let span = match &lc.output_rate {
+                Some(q) => q.span.clone(),
+                None => lc.duration.span.clone(),
+            };
+            let rate_text = if rate.is_some() {
+                format!("{r:e} Hz")
+            } else {
+                format!("{r} Hz (the default)")
+            };
+            self.err(
+                s.src,
+                &span,
+                it.to_string(),
+                format!(
+                    "the run would record {values:.3e} values ({duration:e} s × {rate_text} = {samples:.3e} samples × {channels} channels: the sensors and time), more than the limit of {MAX_OUTPUT_SAMPLES:.0e}; lower `output_rate` or `duration`"
+                ),
+            );
+        }
+    }
+
+    /// Warns when the step limit makes the run take more than
+    /// [`STEP_COUNT_WARNING`] steps.
+    fn step_count(
+        &mut self,
+        src: &Source,
+        it: &str,
+        lc: &LoadCaseSpec,
+        duration: f64,
+        integ: &IntegratorSettings,
+    ) {
+        let Some(is) = &lc.integrator else { return };
+        let (h, key, q) = match integ.mode {
+            StepMode::Fixed => (integ.step, "step", &is.step),
+            StepMode::Adaptive => (integ.max_step, "max_step", &is.max_step),
+        };
+        let (Some(h), Some(q)) = (h, q) else { return };
+        if h <= 0.0 {
+            return;
+        }
+        let steps = duration / h;
+        if steps > STEP_COUNT_WARNING {
+            self.warn(
+                src,
+                &q.span,
+                it.to_string(),
+                format!(
+                    "`integrator.{key}` = {h:e} s over {duration} s means at least {steps:.3e} steps (warning above {STEP_COUNT_WARNING:.0e}); the run may take hours"
+                ),
+            );
         }
     }
 
@@ -119,11 +216,19 @@ impl Validator {
             }
             integ.rho_inf = r;
         }
-        integ.step = self.opt_quantity(src, it, "integrator.step", &is.step, Dim::TIME);
-        integ.max_step = self.opt_quantity(src, it, "integrator.max_step", &is.max_step, Dim::TIME);
+        integ.step = self.positive_time(src, it, "integrator.step", &is.step);
+        integ.max_step = self.positive_time(src, it, "integrator.max_step", &is.max_step);
         if let Some(t) =
             self.opt_quantity(src, it, "integrator.tolerance", &is.tolerance, Dim::NONE)
         {
+            if t <= 0.0 {
+                self.err(
+                    src,
+                    &is.tolerance.as_ref().unwrap().span,
+                    it.to_string(),
+                    format!("integrator.tolerance must be positive, got {t}"),
+                );
+            }
             integ.tolerance = t;
         }
         if let Some(t) =
@@ -154,7 +259,8 @@ impl Validator {
                 }
             };
         }
-        if integ.mode == StepMode::Fixed && integ.step.is_none() {
+        // (A step that is given but not positive is reported above.)
+        if integ.mode == StepMode::Fixed && is.step.is_none() {
             self.err(
                 src,
                 &lc.name.span(),
@@ -163,5 +269,26 @@ impl Validator {
             );
         }
         integ
+    }
+
+    /// An optional step size: positive (a zero step never advances).
+    fn positive_time(
+        &mut self,
+        src: &Source,
+        it: &str,
+        key: &str,
+        q: &Option<crate::quantity::Quantity>,
+    ) -> Option<f64> {
+        let h = self.opt_quantity(src, it, key, q, Dim::TIME)?;
+        if h <= 0.0 {
+            self.err(
+                src,
+                &q.as_ref().unwrap().span,
+                it.to_string(),
+                format!("`{key}` must be positive, got {h} s"),
+            );
+            return None;
+        }
+        Some(h)
     }
 }

@@ -200,6 +200,29 @@ impl Validator {
                 );
             }
         }
+        if let (Some(r), Some(v)) = (d.radii, &g.radii) {
+            if r.iter().any(|&x| x <= 0.0) {
+                self.err(
+                    src,
+                    &v.span,
+                    it.to_string(),
+                    format!(
+                        "`radii` must both be positive (pinion, wheel), got {} m and {} m; the mesh ratio and the line of action need them",
+                        r[0], r[1]
+                    ),
+                );
+            }
+        }
+        if let (Some(k), Some(q)) = (d.stiffness, &g.stiffness) {
+            if k < 0.0 {
+                self.err(
+                    src,
+                    &q.span,
+                    it.to_string(),
+                    format!("`stiffness` must not be negative, got {k} N/m"),
+                );
+            }
+        }
         if let Some(r) = d.restitution {
             if !(0.0..=1.0).contains(&r) {
                 self.err(

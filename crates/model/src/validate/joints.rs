@@ -141,6 +141,32 @@ impl Validator {
                     self.err(s.src, &c.ratio.span, it.clone(), "ratio must not be zero");
                 }
             }
+            if let (Some(a), Some(b)) = (a, b) {
+                let (ka, kb) = (
+                    *s.file.joints[a].kind.get_ref(),
+                    *s.file.joints[b].kind.get_ref(),
+                );
+                let sliding = |k| k == JointKind::Translational;
+                if sliding(ka) != sliding(kb) {
+                    let (t, o, ko) = if sliding(ka) {
+                        (&c.joints[0], &c.joints[1], kb)
+                    } else {
+                        (&c.joints[1], &c.joints[0], ka)
+                    };
+                    self.err(
+                        s.src,
+                        &c.name.span(),
+                        it.clone(),
+                        format!(
+                            "ties a translation to a rotation: joint `{}` is translational and joint `{}` is {}; a coupler's ratio is dimensionless, so it ties two rotations or two translations (a rack and pinion needs a pitch radius, which the model format does not have)",
+                            t.get_ref(),
+                            o.get_ref(),
+                            ko.as_str()
+                        ),
+                    );
+                    continue;
+                }
+            }
             if let (Some(a), Some(b), Some(r)) = (a, b, r) {
                 if a == b {
                     self.err(

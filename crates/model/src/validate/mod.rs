@@ -28,7 +28,10 @@ mod read;
 mod sensors;
 mod values;
 
+pub use cases::{MAX_OUTPUT_SAMPLES, STEP_COUNT_WARNING};
 pub use geometry::{check_inertia, marker_world, sym3_eigenvalues};
+pub use read::{read_text_capped, MAX_TOML_BYTES};
+pub use values::MAX_SI_MAGNITUDE;
 
 use crate::diag::{Diagnostic, LoadError, Source};
 use crate::model::*;
@@ -41,15 +44,25 @@ use std::path::{Path, PathBuf};
 /// Loads and validates a model file, with the component and gear files it
 /// refers to.
 pub fn load(path: &Path) -> Result<Model, LoadError> {
+    load_with_warnings(path).map(|(m, _)| m)
+}
+
+/// [`load`], with the warnings about a valid model: things that are
+/// allowed but likely mistakes, such as a step limit that makes a run
+/// take billions of steps.
+pub fn load_with_warnings(path: &Path) -> Result<(Model, Vec<Diagnostic>), LoadError> {
     let (file, src) = read_toml::<ModelFile>(path)?;
-    validate(&file, &src)
+    let mut v = Validator::new();
+    let model = v.model(&file, &src);
+    let warnings = std::mem::take(&mut v.warnings);
+    v.finish(model).map(|m| (m, warnings))
 }
 
 /// Loads a component file (`[component]`) on its own, e.g. for
 /// `clonk modes`.
 pub fn load_component(path: &Path) -> Result<Component, LoadError> {
     let (file, src) = read_toml::<ComponentFile>(path)?;
-    let mut v = Validator { errors: Vec::new() };
+    let mut v = Validator::new();
     let c = v.component(&file.component, &src, None);
     v.finish(c)
 }
@@ -57,7 +70,7 @@ pub fn load_component(path: &Path) -> Result<Component, LoadError> {
 /// Loads a gear file (`[gear_pair]`) on its own, e.g. for `clonk gear`.
 pub fn load_gear_pair(path: &Path) -> Result<GearPair, LoadError> {
     let (file, src) = read_toml::<GearFile>(path)?;
-    let mut v = Validator { errors: Vec::new() };
+    let mut v = Validator::new();
     let g = v.gear_data(&file.gear_pair, &src);
     let pair = GearPair {
         name: file.gear_pair.name.get_ref().clone(),
@@ -71,7 +84,7 @@ pub fn load_gear_pair(path: &Path) -> Result<GearPair, LoadError> {
 
 /// Validates a parsed model file whose text is `src`.
 pub fn validate(file: &ModelFile, src: &Source) -> Result<Model, LoadError> {
-    let mut v = Validator { errors: Vec::new() };
+    let mut v = Validator::new();
     let model = v.model(file, src);
     v.finish(model)
 }
@@ -79,6 +92,8 @@ pub fn validate(file: &ModelFile, src: &Source) -> Result<Model, LoadError> {
 /// The diagnostics found so far; every check appends to them and goes on.
 struct Validator {
     errors: Vec<Diagnostic>,
+    /// Allowed but likely mistakes; they do not make the model invalid.
+    warnings: Vec<Diagnostic>,
 }
 
 /// The names of the kinds that other items refer to, each unique, collected
@@ -115,6 +130,23 @@ fn relative(base: &Path, p: &str) -> PathBuf {
 }
 
 impl Validator {
+    fn new() -> Validator {
+        Validator {
+            errors: Vec::new(),
+            warnings: Vec::new(),
+        }
+    }
+
+    fn warn(
+        &mut self,
+        src: &Source,
+        span: &std::ops::Range<usize>,
+        item: String,
+        msg: impl Into<String>,
+    ) {
+        self.warnings.push(src.at(span, item, msg));
+    }
+
     fn err(
         &mut self,
         src: &Source,
