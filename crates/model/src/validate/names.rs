@@ -6,6 +6,39 @@ use crate::model::MarkerRef;
 use crate::spec::Name;
 use std::collections::HashMap;
 
+/// Longest name in bytes (the usual file-name limit; the same as
+/// `clonk_h5::MAX_NAME_BYTES`).
+pub const MAX_NAME_BYTES: usize = 200;
+
+/// Whether a name can stand unchanged in an HDF5 link name and in a file
+/// name, where names go (`run/sensors/<name>`, `spectrogram_<name>.png`):
+/// no `/`, `\` or control character, at most [`MAX_NAME_BYTES`] bytes.
+/// The rule of `clonk_h5::check_name`, replicated here because the model
+/// crate does not depend on the HDF5 crate; `.`, white space and empty
+/// names are refused by `Validator::names` already.
+pub fn check_path_name(name: &str) -> Result<(), String> {
+    if name.len() > MAX_NAME_BYTES {
+        return Err(format!(
+            "the name is {} bytes long, more than the {MAX_NAME_BYTES} a file name may have",
+            name.len()
+        ));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| matches!(c, '/' | '\\') || c.is_control())
+    {
+        let shown = match c {
+            '/' => "`/`".to_string(),
+            '\\' => "`\\`".to_string(),
+            c => format!("the control character U+{:04X}", c as u32),
+        };
+        return Err(format!(
+            "names may not contain {shown}: names become HDF5 paths (`run/sensors/<name>`) and file names"
+        ));
+    }
+    Ok(())
+}
+
 /// Names of one kind: unique, and looked up with a suggestion.
 pub(super) struct Names<'a> {
     kind: &'static str,
@@ -46,6 +79,8 @@ impl Validator {
                     format!("{kind} `{s}`"),
                     "names may not contain `.` or spaces (`part.marker` refers to a marker)",
                 );
+            } else if let Err(why) = check_path_name(s) {
+                self.err(src, &name.span(), format!("{kind} `{s}`"), why);
             }
             if n.index.contains_key(s) {
                 self.err(
