@@ -5,8 +5,13 @@ use clonk_model::Bookkeeping;
 use std::path::Path;
 
 pub fn run(path: &Path) -> anyhow::Result<Outcome> {
-    let model = match clonk_model::load(path) {
-        Ok(m) => m,
+    let model = match clonk_model::load_with_warnings(path) {
+        Ok((m, warnings)) => {
+            for w in &warnings {
+                eprintln!("warning: {w}");
+            }
+            m
+        }
         Err(e) => {
             let ds = e.diagnostics();
             for d in &ds {
@@ -47,17 +52,34 @@ pub fn run(path: &Path) -> anyhow::Result<Outcome> {
         }
     }
     println!("{}", Bookkeeping::of(&model));
-    superelements(&model);
+    if superelements(&model) > 0 {
+        eprintln!(
+            "{}: a superelement file named by the model cannot be read; the model cannot be run",
+            path.display()
+        );
+        return Ok(Outcome::BadInput);
+    }
     Ok(Outcome::Ok)
 }
 
 /// Seed 001 issue 4: each flexible part's superelement (if its file is
-/// there) against the part's rigid-body values (Table 1).
-fn superelements(model: &clonk_model::Model) {
+/// there) against the part's rigid-body values (Table 1). A missing file
+/// is a note (the count above needs none, and `clonk simulate` reduces
+/// it); a file that is there but cannot be read is an error, counted in
+/// the result.
+fn superelements(model: &clonk_model::Model) -> usize {
+    let mut errors = 0;
     for p in &model.parts {
         let Some(c) = p.component else { continue };
-        // A missing file is a note for `check`: the count above needs none.
+        let exists = model.components[c]
+            .superelement
+            .as_ref()
+            .is_some_and(|f| f.exists());
         match clonk_sim::build::load_superelement(model, c) {
+            Err(e) if exists => {
+                eprintln!("error: {e}");
+                errors += 1;
+            }
             Err(e) => println!("note: {e}"),
             Ok((file, se)) => {
                 let inv = &se.invariants;
@@ -92,4 +114,5 @@ fn superelements(model: &clonk_model::Model) {
             }
         }
     }
+    errors
 }

@@ -12,12 +12,20 @@ use crate::Outcome;
 /// Loads and checks a model, printing every diagnostic; `Err` is the
 /// command's outcome (bad input).
 pub fn load_model(path: &Path) -> Result<Model, Outcome> {
-    clonk_model::load(path).map_err(|e| {
-        for d in &e.diagnostics() {
-            eprintln!("error: {d}");
+    match clonk_model::load_with_warnings(path) {
+        Ok((m, warnings)) => {
+            for w in &warnings {
+                eprintln!("warning: {w}");
+            }
+            Ok(m)
         }
-        Outcome::BadInput
-    })
+        Err(e) => {
+            for d in &e.diagnostics() {
+                eprintln!("error: {d}");
+            }
+            Err(Outcome::BadInput)
+        }
+    }
 }
 
 /// Builds load case `case` (the model's first when `None`).
