@@ -18,6 +18,27 @@ pub struct TubeArgs<'a> {
     pub out: &'a Path,
 }
 
+/// The most nodes a generated mesh may have: ~10⁷ nodes are already
+/// beyond what `clonk modes` and `clonk reduce` solve in memory.
+const MAX_MESH_NODES: f64 = 1e7;
+
+/// Refuses a mesh whose node count, estimated from the arguments, is over
+/// [`MAX_MESH_NODES`], before anything is allocated or written (the
+/// mesh generator checks the counts and the order themselves).
+fn check_size(a: &TubeArgs<'_>) -> Result<(), String> {
+    // Order 1: `around` nodes on each of `along + 1` rings; order 2 has
+    // mid-side nodes, twice as many each way.
+    let k = a.order as f64;
+    let nodes = k * a.around as f64 * (k * a.along as f64 + 1.0);
+    if nodes > MAX_MESH_NODES {
+        return Err(format!(
+            "--around {} --along {} (order {}) makes {nodes:.3e} nodes, more than the limit of {MAX_MESH_NODES:.0e}",
+            a.around, a.along, a.order
+        ));
+    }
+    Ok(())
+}
+
 pub fn tube(a: &TubeArgs<'_>) -> anyhow::Result<Outcome> {
     let parsed = quantity(a.radius, Dim::LENGTH, "--radius")
         .and_then(|r| Ok((r, quantity(a.length, Dim::LENGTH, "--length")?)));
@@ -28,6 +49,10 @@ pub fn tube(a: &TubeArgs<'_>) -> anyhow::Result<Outcome> {
             return Ok(Outcome::BadInput);
         }
     };
+    if let Err(e) = check_size(a) {
+        eprintln!("error: {}: {e}", a.out.display());
+        return Ok(Outcome::BadInput);
+    }
     if let Some(dir) = a.out.parent() {
         if !dir.as_os_str().is_empty() {
             std::fs::create_dir_all(dir)?;

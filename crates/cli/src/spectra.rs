@@ -18,6 +18,15 @@ pub struct SpectraArgs<'a> {
 }
 
 pub fn run(a: &SpectraArgs<'_>) -> anyhow::Result<Outcome> {
+    // Checked here, in the words of the command line: the spectrum code
+    // would refuse it later in its own (`FramePlan::new: frame length …`).
+    if a.segment < 2 {
+        eprintln!(
+            "error: --segment {}: a Welch segment needs at least 2 samples (4096, the default, or another power of two is usual)",
+            a.segment
+        );
+        return Ok(Outcome::BadInput);
+    }
     let rec = match Recording::read(a.recording) {
         Ok(r) => r,
         Err(e) => {

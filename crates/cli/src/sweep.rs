@@ -107,7 +107,56 @@ fn merge(a: &MergeArgs) -> anyhow::Result<Outcome> {
     Ok(Outcome::Ok)
 }
 
+/// The most cells a sweep may have (each cell is one transient run).
+const MAX_SWEEP_CELLS: f64 = 1e6;
+
+/// The number of values of one `--over` axis, read from its text without
+/// making them (`PATH=a:b:n` has n, `PATH=v1,v2,…` as many as commas + 1);
+/// `None` when the text is malformed (the sweep itself reports that).
+fn axis_len(spec: &str) -> Option<f64> {
+    let (_, rhs) = spec.split_once('=')?;
+    let rhs = rhs.trim();
+    if rhs.contains(':') {
+        let n = rhs.rsplit(':').next()?.trim();
+        // As a float, so that a count beyond usize is still estimated.
+        n.parse::<f64>().ok().filter(|n| n.is_finite() && *n >= 0.0)
+    } else {
+        Some((rhs.matches(',').count() + 1) as f64)
+    }
+}
+
+/// Refuses a grid of more than [`MAX_SWEEP_CELLS`] cells before any of
+/// its values is made: the estimate and the limit.
+fn check_grid_size(a: &RunArgs) -> Result<(), String> {
+    let cases = a.case.split(',').count() as f64;
+    let mut cells = cases;
+    let mut factors = vec![format!(
+        "{cases} case{}",
+        if cases == 1.0 { "" } else { "s" }
+    )];
+    for o in &a.over {
+        let Some(n) = axis_len(o) else { continue };
+        if n > MAX_SWEEP_CELLS {
+            return Err(format!(
+                "--over {o}: {n:e} values on one axis, more than the limit of {MAX_SWEEP_CELLS:.0e} cells of a sweep"
+            ));
+        }
+        cells *= n;
+        factors.push(format!("{n}"));
+    }
+    if cells > MAX_SWEEP_CELLS {
+        return Err(format!(
+            "the sweep grid has {cells:e} cells ({}), more than the limit of {MAX_SWEEP_CELLS:.0e}; each cell is a run: use fewer values, or shards of a smaller grid",
+            factors.join(" × ")
+        ));
+    }
+    Ok(())
+}
+
 fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
+    if let Err(e) = check_grid_size(a) {
+        return Ok(bad_input(e));
+    }
     let model = match load_model(&a.model) {
         Ok(m) => m,
         Err(o) => return Ok(o),
