@@ -20,6 +20,15 @@ const DEFAULT_OUTPUT_RATE: f64 = 1000.0;
 /// at some µs of wall time per step such a run takes hours.
 pub const STEP_COUNT_WARNING: f64 = 1e7;
 
+/// `x` for a message: plain in the usual range, else in exponent form.
+fn num(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 impl Validator {
     /// The load cases, in file order.
     pub(super) fn load_cases(&mut self, s: &Scope) -> Vec<LoadCase> {
@@ -107,16 +116,17 @@ impl Validator {
                 None => lc.duration.span.clone(),
             };
             let rate_text = if rate.is_some() {
-                format!("{r:e} Hz")
+                format!("{} Hz", num(r))
             } else {
-                format!("{r} Hz (the default)")
+                format!("{} Hz (the default)", num(r))
             };
+            let d = num(duration);
             self.err(
                 s.src,
                 &span,
                 it.to_string(),
                 format!(
-                    "the run would record {values:.3e} values ({duration:e} s × {rate_text} = {samples:.3e} samples × {channels} channels: the sensors and time), more than the limit of {MAX_OUTPUT_SAMPLES:.0e}; lower `output_rate` or `duration`"
+                    "the run would record {values:.3e} values ({d} s × {rate_text} = {samples:.3e} samples × {channels} channels: the sensors and time), more than the limit of {MAX_OUTPUT_SAMPLES:.0e}; lower `output_rate` or `duration`"
                 ),
             );
         }
@@ -148,7 +158,9 @@ impl Validator {
                 &q.span,
                 it.to_string(),
                 format!(
-                    "`integrator.{key}` = {h:e} s over {duration} s means at least {steps:.3e} steps (warning above {STEP_COUNT_WARNING:.0e}); the run may take hours"
+                    "`integrator.{key}` = {} s over {} s means at least {steps:.3e} steps (warning above {STEP_COUNT_WARNING:.0e}); the run may take hours",
+                    num(h),
+                    num(duration)
                 ),
             );
         }
