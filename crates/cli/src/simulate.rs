@@ -106,6 +106,10 @@ fn transient_with_progress(
     let wall0 = std::time::Instant::now();
     let mut next_line = 0.05;
     let mut last_line = 0.0;
+    if logged {
+        // From the start, so that a slow run is never silent.
+        eprintln!("progress: t = 0 s of {duration} s, starting");
+    }
     let out = clonk_sim::run::run_transient(sim, init, &mut |t| {
         bar.set_position((1000.0 * t / duration) as u64);
         bar.set_message(format!("{t:.4}"));
