@@ -279,11 +279,11 @@ pub fn steady_velocities<D: Dae>(
     Ok((v, res))
 }
 
-/// Static equilibrium at time `t`: Newton on `g(q, 0, t) + Φ_qᵀ λ = 0`,
-/// `Φ = 0` with the tangent stiffness by central differences of the
-/// residual and least-squares steps (redundant constraints and
-/// unrestrained directions give least-norm answers). Updates `q` and
-/// `lambda`; returns the iterations used.
+/// Static equilibrium at time `t` with a fixed absolute tolerance `tol`
+/// on every generalized-force residual and constraint equation (see
+/// [`static_equilibrium_scaled`] for a tolerance scaled to the model, which
+/// is what a model of unknown size needs). Updates `q` and `lambda`;
+/// returns the iterations used.
 pub fn static_equilibrium<D: Dae>(
     dae: &D,
     t: f64,
@@ -292,6 +292,93 @@ pub fn static_equilibrium<D: Dae>(
     tol: f64,
     max_iter: usize,
 ) -> Result<usize> {
+    let opts = StaticOptions {
+        rtol: 0.0,
+        force_scale: 0.0,
+        max_iter,
+        absolute: Some(tol),
+    };
+    static_equilibrium_scaled(dae, t, q, lambda, &opts).map(|s| s.iterations)
+}
+
+/// Settings of [`static_equilibrium_scaled`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticOptions {
+    /// Relative tolerance: a fraction of `force_scale` on the generalized
+    /// forces, of `max(‖q‖∞, 1)` on the constraint equations.
+    pub rtol: f64,
+    /// The largest applied generalized force \[N, N m\] (loads and gravity:
+    /// the residual at the unloaded reference configuration). 0: taken as
+    /// `‖g(q, 0, t)‖∞` (λ = 0) at entry.
+    pub force_scale: f64,
+    /// Newton iterations.
+    pub max_iter: usize,
+    /// A fixed absolute tolerance on every row instead (the behaviour of
+    /// [`static_equilibrium`]).
+    pub absolute: Option<f64>,
+}
+
+impl Default for StaticOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-10,
+            force_scale: 0.0,
+            max_iter: 100,
+            absolute: None,
+        }
+    }
+}
+
+/// What [`static_equilibrium_scaled`] reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticSolution {
+    /// Newton iterations used.
+    pub iterations: usize,
+    /// `‖g + Φ_qᵀ λ‖∞` at the solution \[N, N m\].
+    pub force_residual: f64,
+    /// `‖Φ‖∞` at the solution \[m, rad\].
+    pub constraint_residual: f64,
+    /// The tolerances that were met.
+    pub force_tol: f64,
+    pub constraint_tol: f64,
+    /// The force scale used \[N, N m\] and the largest tangent stiffness
+    /// entry seen `‖K‖_max` \[N/m, N m/rad\].
+    pub force_scale: f64,
+    pub stiffness_scale: f64,
+}
+
+/// The rounding floor of a generalized-force residual: `16 ε (‖K‖ ‖q‖ + F)`.
+/// Elastic forces are computed from coordinates of size `‖q‖` (positions
+/// of metres, rotations of order 1) that are stored to `ε ‖q‖`; through a
+/// stiffness `‖K‖` that alone is an uncertainty of `ε ‖K‖ ‖q‖` in a force,
+/// and every force term of size `F` carries `ε F` of its own. No Newton
+/// iteration can go below it; a fixed absolute tolerance (1e-9 N on the
+/// seed-000 rig, whose gear mesh of 1.8e7 N/m at coordinates of 1.6 m gives
+/// ε ‖K‖ ‖q‖ ≈ 7e-9 N) converges or not by the luck of the rounding.
+pub fn force_rounding_floor(stiffness: f64, q_scale: f64, force: f64) -> f64 {
+    16.0 * f64::EPSILON * (stiffness * q_scale.max(1.0) + force)
+}
+
+/// Static equilibrium at time `t`: Newton on `g(q, 0, t) + Φ_qᵀ λ = 0`,
+/// `Φ = 0` with the tangent stiffness by central differences of the
+/// residual and least-squares steps (redundant constraints and
+/// unrestrained directions give least-norm answers). Updates `q` and
+/// `lambda`.
+///
+/// Converged when every generalized-force row is within
+/// `rtol · F + 16 ε (‖K‖ ‖q‖ + F)` (F the force scale, ‖K‖ the largest
+/// tangent stiffness entry met, see [`force_rounding_floor`]) and every
+/// constraint equation within `(rtol + 16 ε) max(‖q‖∞, 1)`. A failure
+/// names the coordinates (body and direction) with the largest residuals
+/// and the constraint equation (joint and direction) with the largest
+/// violation.
+pub fn static_equilibrium_scaled<D: Dae>(
+    dae: &D,
+    t: f64,
+    q: &mut [f64],
+    lambda: &mut [f64],
+    opts: &StaticOptions,
+) -> Result<StaticSolution> {
     let s = dae.sizes();
     let (nv, nc) = (s.n_v, s.n_c);
     let zero = vec![0.0; nv];
@@ -311,23 +398,32 @@ pub fn static_equilibrium<D: Dae>(
         };
         dae.residual_into(&x, out);
     };
-    let mut res = f64::INFINITY;
-    for it in 0..=max_iter {
+    let force_scale = if opts.force_scale > 0.0 {
+        opts.force_scale
+    } else {
+        eval(q, &vec![0.0; nc], &mut r);
+        norm_inf(&r)
+    };
+    let mut kmax = 0.0f64;
+    let n = nv + nc;
+    let mut a = Mat::<f64>::zeros(n, n);
+    let tolerances = |kmax: f64, q: &[f64]| -> (f64, f64) {
+        if let Some(tol) = opts.absolute {
+            return (tol, tol);
+        }
+        let qs = norm_inf(q).max(1.0);
+        (
+            opts.rtol * force_scale + force_rounding_floor(kmax, qs, force_scale),
+            (opts.rtol + 16.0 * f64::EPSILON) * qs,
+        )
+    };
+    let (mut res_f, mut res_c) = (f64::INFINITY, f64::INFINITY);
+    let (mut tol_f, mut tol_c) = (0.0, 0.0);
+    for it in 0..=opts.max_iter {
         eval(q, lambda, &mut r);
         dae.constraints_into(t, q, &mut phi);
-        res = r
-            .iter()
-            .chain(phi.iter())
-            .fold(0.0f64, |m, x| m.max(x.abs()));
-        if res <= tol {
-            return Ok(it);
-        }
-        if it == max_iter {
-            break;
-        }
-        let bd = stamped_constraint_jacobian(dae, t, q)?;
-        let n = nv + nc;
-        let mut a = Mat::<f64>::zeros(n, n);
+        // Tangent stiffness by central differences (also the scale ‖K‖ of
+        // the rounding floor, so it is formed before the test).
         for j in 0..nv {
             let h = 1e-7;
             dv[j] = h;
@@ -339,6 +435,32 @@ pub fn static_equilibrium<D: Dae>(
             dv[j] = 0.0;
             for i in 0..nv {
                 a[(i, j)] = (rp[i] - rm[i]) / (2.0 * h);
+                if a[(i, j)].is_finite() {
+                    kmax = kmax.max(a[(i, j)].abs());
+                }
+            }
+        }
+        res_f = norm_inf(&r);
+        res_c = norm_inf(&phi);
+        (tol_f, tol_c) = tolerances(kmax, q);
+        if res_f <= tol_f && res_c <= tol_c {
+            return Ok(StaticSolution {
+                iterations: it,
+                force_residual: res_f,
+                constraint_residual: res_c,
+                force_tol: tol_f,
+                constraint_tol: tol_c,
+                force_scale,
+                stiffness_scale: kmax,
+            });
+        }
+        if it == opts.max_iter || !(res_f.is_finite() && res_c.is_finite()) {
+            break;
+        }
+        let bd = stamped_constraint_jacobian(dae, t, q)?;
+        for i in 0..n {
+            for j in nv..n {
+                a[(i, j)] = 0.0;
             }
         }
         for i in 0..nc {
@@ -355,11 +477,54 @@ pub fn static_equilibrium<D: Dae>(
             *l += d;
         }
     }
-    Err(MbdError::AssemblyFailed {
-        what: "static equilibrium",
-        iteration: max_iter,
-        residual: res,
+    Err(MbdError::StaticFailed {
+        t,
+        iteration: opts.max_iter,
+        force_residual: res_f,
+        force_tol: tol_f,
+        constraint_residual: res_c,
+        constraint_tol: tol_c,
+        location: locate_static(dae, &r, &phi),
     })
+}
+
+fn norm_inf(x: &[f64]) -> f64 {
+    x.iter().fold(0.0f64, |m, v| {
+        if v.is_nan() {
+            f64::INFINITY
+        } else {
+            m.max(v.abs())
+        }
+    })
+}
+
+/// The three largest generalized-force residuals by coordinate (body and
+/// direction) and the largest constraint violation by equation (joint and
+/// direction).
+fn locate_static<D: Dae>(dae: &D, r: &[f64], phi: &[f64]) -> String {
+    let key = |x: f64| if x.is_nan() { f64::INFINITY } else { x.abs() };
+    let mut idx: Vec<usize> = (0..r.len()).collect();
+    idx.sort_by(|&i, &j| key(r[j]).total_cmp(&key(r[i])));
+    let mut parts: Vec<String> = idx
+        .iter()
+        .take(3)
+        .filter(|&&i| r[i] != 0.0)
+        .map(|&i| format!("{:.3e} in {}", r[i], dae.coordinate_name(i)))
+        .collect();
+    if parts.is_empty() {
+        parts.push("no generalized-force residual".into());
+    }
+    let mut out = format!("largest residuals: {}", parts.join(", "));
+    if let Some(i) = (0..phi.len()).max_by(|&i, &j| key(phi[i]).total_cmp(&key(phi[j]))) {
+        if phi[i] != 0.0 {
+            out.push_str(&format!(
+                "; largest constraint violation {:.3e} in {}",
+                phi[i],
+                dae.equation_name_of_row(i)
+            ));
+        }
+    }
+    out
 }
 
 /// One redundant constraint equation.

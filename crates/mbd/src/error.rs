@@ -145,6 +145,28 @@ pub enum MbdError {
         /// Final residual norm.
         residual: f64,
     },
+    /// The static equilibrium did not converge to its tolerance.
+    #[error(
+        "static equilibrium at t = {t:.6e} s did not converge in {iteration} iterations: \
+         generalized-force residual {force_residual:.3e} (tolerance {force_tol:.3e} N, N m), \
+         constraint residual {constraint_residual:.3e} (tolerance {constraint_tol:.3e} m, rad); {location}"
+    )]
+    StaticFailed {
+        /// Time of the load \[s\].
+        t: f64,
+        /// Iterations done.
+        iteration: usize,
+        /// `‖g + Φ_qᵀ λ‖∞` at the last iterate.
+        force_residual: f64,
+        /// Its tolerance.
+        force_tol: f64,
+        /// `‖Φ‖∞` at the last iterate.
+        constraint_residual: f64,
+        /// Its tolerance.
+        constraint_tol: f64,
+        /// The coordinates and equations with the largest residuals, by name.
+        location: String,
+    },
     /// A dense eigen or SVD decomposition failed to converge.
     #[error("dense decomposition failed: {what}")]
     Decomposition {

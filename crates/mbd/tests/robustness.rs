@@ -210,3 +210,40 @@ fn regression_chain_newton_stagnation() {
     assert!(worst < 1e-9, "{worst:e}");
     assert!(ycm < -0.1, "{ycm}");
 }
+
+/// A static solve that cannot converge says when, where and why: a free
+/// body under gravity has no equilibrium (the residual stays m g = 19.62 N
+/// in world z: nothing holds it), so the error must give the residual, its
+/// tolerance and the body and direction that carry it.
+/// Reference: Newton's second law at rest, g + Φ_qᵀλ = m g ≠ 0 with no
+/// constraint (2 kg × 9.81 m/s²).
+#[test]
+fn static_failure_names_the_body_and_direction() {
+    let mut sys = System::new(V3::new(0.0, 0.0, -9.81));
+    sys.add_body(RigidBody::new("loose_mass", 2.0, [0.1, 0.1, 0.1]))
+        .unwrap();
+    let (mut q, _) = sys.initial_state();
+    let mut lambda = vec![];
+    let opts = clonk_mbd::assembly::StaticOptions {
+        max_iter: 5,
+        ..Default::default()
+    };
+    let err = clonk_mbd::assembly::static_equilibrium_scaled(&sys, 0.0, &mut q, &mut lambda, &opts)
+        .unwrap_err();
+    match &err {
+        MbdError::StaticFailed {
+            force_residual,
+            force_tol,
+            ..
+        } => {
+            assert!((force_residual - 19.62).abs() < 1e-9, "{err}");
+            // 1e-10 of the applied 19.62 N plus the rounding floor 16 ε F.
+            let expect = 1e-10 * 19.62 + 16.0 * f64::EPSILON * 19.62;
+            assert!((force_tol - expect).abs() < 1e-15, "{err}");
+        }
+        e => panic!("wrong error {e}"),
+    }
+    let msg = err.to_string();
+    assert!(msg.contains("loose_mass, z"), "{msg}");
+    assert!(msg.contains("t = 0"), "{msg}");
+}

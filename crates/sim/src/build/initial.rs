@@ -32,6 +32,20 @@ impl Simulation {
                 // zone) move onto the flank in bounded steps; then without.
                 let kmax = self.stiffness_scale(&q);
                 let what = format!("{item}: static equilibrium");
+                // Tolerances scaled to the model (clonk_mbd::assembly::
+                // static_equilibrium_scaled): 1e-10 of the largest applied
+                // generalized force — the residual at the unloaded
+                // reference configuration, loads and gravity — above the
+                // rounding floor 16 ε (‖K‖ ‖q‖ + F). A fixed 1e-9 N sat at
+                // that floor on the seed-000 rig and converged or not with
+                // the load.
+                let force_scale = self.applied_force_scale(&q);
+                let opts = clonk_mbd::assembly::StaticOptions {
+                    rtol: 1e-10,
+                    force_scale,
+                    max_iter: 100,
+                    absolute: None,
+                };
                 for eps in [1e-1, 1e-2, 1e-3] {
                     let soft = Anchored {
                         sys,
@@ -45,26 +59,24 @@ impl Simulation {
                         eps: eps * kmax,
                     };
                     mbd(
-                        &what,
-                        clonk_mbd::assembly::static_equilibrium(
+                        &format!("{what} (continuation stage with anchoring springs {eps:e} of the largest stiffness)"),
+                        clonk_mbd::assembly::static_equilibrium_scaled(
                             &soft,
                             0.0,
                             &mut q,
                             &mut lambda,
-                            1e-9,
-                            100,
+                            &opts,
                         ),
                     )?;
                 }
                 mbd(
                     &what,
-                    clonk_mbd::assembly::static_equilibrium(
+                    clonk_mbd::assembly::static_equilibrium_scaled(
                         sys,
                         0.0,
                         &mut q,
                         &mut lambda,
-                        1e-8,
-                        100,
+                        &opts,
                     ),
                 )?;
             }
@@ -155,6 +167,28 @@ impl Simulation {
         Ok(v)
     }
 
+    /// The largest applied generalized force at `q` (the reference
+    /// configuration: springs unloaded), `‖g(q, 0, 0)‖∞` with λ = 0 — loads,
+    /// gravity, preloads [N, N m]; at least 1e-3 so that an unloaded model
+    /// still has a scale.
+    fn applied_force_scale(&self, q: &[f64]) -> f64 {
+        let n = self.system.sizes();
+        let (zv, zc) = (vec![0.0; n.n_v], vec![0.0; n.n_c]);
+        let mut r = vec![0.0; n.n_v];
+        let x = DaePoint {
+            t: 0.0,
+            q,
+            v: &zv,
+            vdot: &zv,
+            lambda: &zc,
+        };
+        self.system.residual_into(&x, &mut r);
+        r.iter()
+            .filter(|x| x.is_finite())
+            .fold(0.0f64, |m, x| m.max(x.abs()))
+            .max(1e-3)
+    }
+
     /// Largest diagonal entry of the tangent stiffness at `q` (a scale for
     /// the continuation spring of the static solve).
     fn stiffness_scale(&self, q: &[f64]) -> f64 {
@@ -217,6 +251,12 @@ impl Dae for Anchored<'_> {
     }
     fn constraints_into(&self, t: f64, q: &[f64], phi: &mut [f64]) {
         self.sys.constraints_into(t, q, phi)
+    }
+    fn coordinate_name(&self, dof: usize) -> String {
+        self.sys.coordinate_name(dof)
+    }
+    fn equation_name_of_row(&self, row: usize) -> String {
+        self.sys.equation_name_of_row(row)
     }
     fn constraint_rate_into(&self, t: f64, q: &[f64], phi_t: &mut [f64]) {
         self.sys.constraint_rate_into(t, q, phi_t)
