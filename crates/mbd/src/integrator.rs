@@ -200,6 +200,9 @@ pub struct GenAlpha {
     q: Vec<f64>,
     v: Vec<f64>,
     vdot: Vec<f64>,
+    /// v̇ of the step before the last accepted one (the error estimate at
+    /// ρ∞ = 1).
+    vdot_prev: Vec<f64>,
     a: Vec<f64>,
     lambda: Vec<f64>,
     disp: Vec<f64>,
@@ -304,6 +307,7 @@ impl GenAlpha {
             q: q0.to_vec(),
             v: v0.to_vec(),
             vdot: vec![0.0; nv],
+            vdot_prev: vec![0.0; nv],
             a: vec![0.0; nv],
             lambda: vec![0.0; nc],
             disp: vec![0.0; nv],
@@ -643,6 +647,7 @@ impl GenAlpha {
         self.h = h;
         self.q.copy_from_slice(&self.q1);
         self.v.copy_from_slice(&self.v1);
+        self.vdot_prev.copy_from_slice(&self.vdot);
         self.vdot.copy_from_slice(&self.vdot1);
         self.a.copy_from_slice(&self.a1);
         self.lambda.copy_from_slice(&self.lam1);
@@ -714,11 +719,40 @@ impl GenAlpha {
         parts.join("; ")
     }
 
+    /// `h ȧ` of coordinate `i` over the step just attempted, for the local
+    /// error estimate: `a_{n+1} − a_n` for ρ∞ < 1; at ρ∞ = 1
+    /// (`α_m = α_f = ½`) the centred `½ (v̇_{n+1} − v̇_{n−1})` instead.
+    /// For constrained systems the error propagation of the multipliers
+    /// and accelerations has the double eigenvalue −α_m/(1 − α_m) =
+    /// −α_f/(1 − α_f) = −1 there (Arnold & Brüls 2007, Multibody Syst.
+    /// Dyn. 18:185-202, §4: the algebraic components are stable only when
+    /// both are below 1 in modulus), so rounding and Newton remainders
+    /// give `v̇ = a` an alternating part `(−1)ⁿ n c` that grows linearly
+    /// with the number of steps without being an error of `q`. The
+    /// one-step difference carries it in full: the estimate then shrinks
+    /// the step, shorter steps add steps and growth, and the step size
+    /// collapses (to 1e-154 s at 0.87 s on the seed-000 rig). The centred
+    /// difference of the alternating part is `2c`, bounded; of the smooth
+    /// part it is `h ȧ` as before (the same O(h³) Newmark term).
+    fn jerk_increment(&self, i: usize) -> f64 {
+        if self.undamped() && self.stats.steps > 0 {
+            0.5 * (self.vdot1[i] - self.vdot_prev[i])
+        } else {
+            self.a1[i] - self.a[i]
+        }
+    }
+
+    /// Whether the spurious root −α_m/(1 − α_m) is on the unit circle
+    /// (ρ∞ = 1).
+    fn undamped(&self) -> bool {
+        self.c.alpha_m >= 0.5 - 1e-12
+    }
+
     fn worst_error_coordinate(&self, h: f64, rtol: f64, atol: f64) -> usize {
         let k = h * h * (self.c.beta - 1.0 / 6.0).abs();
         let mut best = (0, 0.0f64);
         for i in 0..self.sizes.n_v {
-            let e = k * (self.a1[i] - self.a[i]);
+            let e = k * self.jerk_increment(i);
             let sc = atol + rtol * (self.disp[i] + self.hdq[i]).abs().max(self.disp[i].abs());
             if (e / sc).abs() > best.1 {
                 best = (i, (e / sc).abs());
@@ -735,7 +769,7 @@ impl GenAlpha {
         let k = h * h * (self.c.beta - 1.0 / 6.0).abs();
         let mut s = 0.0;
         for i in 0..nv {
-            let e = k * (self.a1[i] - self.a[i]);
+            let e = k * self.jerk_increment(i);
             let sc = atol + rtol * (self.disp[i] + self.hdq[i]).abs().max(self.disp[i].abs());
             s += (e / sc) * (e / sc);
         }
