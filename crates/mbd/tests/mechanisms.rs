@@ -685,3 +685,87 @@ fn spinning_top_converges_faster_with_the_tangent_operator() {
     assert!(a.newton_iterations <= b.newton_iterations, "{a:?} vs {b:?}");
     assert!(a.factorizations < b.factorizations, "{a:?} vs {b:?}");
 }
+
+/// Generalized-α at ρ∞ = 1 (α_m = α_f = γ = ½, β = ¼) on an undamped
+/// torsional oscillator — a disk on a revolute bearing (five constraint
+/// equations, so the algebraic components are exercised) held by a
+/// rotational spring, J = 0.2 kg m², k = 1000 N m/rad, from θ = 0.1 rad at
+/// rest — over 100 periods with adaptive steps.
+///
+/// Reference: closed form θ(t) = θ₀ cos ωt, ω = √(k/J) = 70.711 rad/s,
+/// energy E = ½ k θ₀² = 5 J. With a ≡ v̇ (consistent start, α_m = α_f) the
+/// scheme is the Newmark average-acceleration rule, which conserves the
+/// energy of a linear undamped system exactly (Hughes, *The Finite Element
+/// Method*, 2000, §9.1.3); what remains is the Newton tolerance and
+/// rounding: |E/E₀ − 1| ≤ 1e-6 at every step. The period error of that
+/// rule is (ωh)²/12 of the phase, so the end phase is checked against the
+/// closed form within 2π·100·(ωh_max)²/12 ≈ 0.33 rad at h_max = T/40.
+/// The run must end at the largest step, not with a collapsed step
+/// (issue 20: 1e-154 s on the seed-000 rig).
+#[test]
+fn rho_inf_one_conserves_oscillator_energy() {
+    let (j, k, th0) = (0.2, 1000.0, 0.1);
+    let w = (k / j as f64).sqrt();
+    let period = 2.0 * std::f64::consts::PI / w;
+    let mut sys = System::new(V3::zeros());
+    let b = sys
+        .add_body(RigidBody::new("disk", 1.0, [0.1, 0.1, j]).at(V3::zeros(), Quat::identity()))
+        .unwrap();
+    let g = sys.ground_marker(V3::zeros(), Quat::identity());
+    let m = sys.body_marker(b, V3::zeros(), Quat::identity()).unwrap();
+    sys.add_joint("bearing", JointKind::Revolute, g, m).unwrap();
+    sys.add_force(Box::new(RotationalSpringDamper::new(
+        "spring", g, m, k, 0.0,
+    )))
+    .unwrap();
+    let (mut q, v) = sys.initial_state();
+    // θ₀ about z: the body quaternion (scalar first after the position).
+    let (o, _) = sys.body_offsets(b);
+    let qz = Quat::from_axis_angle(&V3::z_axis(), th0);
+    q[o + 3] = qz.w;
+    q[o + 4] = qz.i;
+    q[o + 5] = qz.j;
+    q[o + 6] = qz.k;
+    let h_max = period / 40.0;
+    let opts = IntegratorOptions {
+        rho_inf: 1.0,
+        h: h_max / 10.0,
+        control: clonk_mbd::StepControl::Adaptive {
+            rtol: 1e-4,
+            atol: 1e-6,
+            h_min: 1e-12,
+            h_max,
+        },
+        ..IntegratorOptions::default()
+    };
+    let mut gen = GenAlpha::new(&sys, 0.0, &q, &v, opts).unwrap();
+    let e0 = 0.5 * k * th0 * th0;
+    // θ from the quaternion (rotation about z only), ω_z the body rate.
+    let (_, ov) = sys.body_offsets(b);
+    let mut states: Vec<(f64, f64, f64, f64)> = Vec::new();
+    let t_end = 100.0 * period;
+    gen.run(&mut sys, t_end, |s| {
+        let th = 2.0 * s.q[o + 6].atan2(s.q[o + 3]);
+        states.push((s.t, th, s.v[ov + 5], s.h));
+    })
+    .unwrap();
+    let mut worst = 0.0f64;
+    for &(_, th, om, _) in &states {
+        let e = 0.5 * j * om * om + 0.5 * k * th * th;
+        worst = worst.max((e / e0 - 1.0).abs());
+    }
+    assert!(worst <= 1e-6, "energy drift {worst:.3e}");
+    let &(t, th, _, h) = states.last().unwrap();
+    assert!((t - t_end).abs() < 1e-9);
+    // The steps stay at h_max: no collapse (only the start from h_max/10,
+    // doubling: 4 steps, and the landing on t_end: 2, are shorter).
+    let short = states.iter().filter(|s| s.3 < 0.5 * h_max).count();
+    assert!(short <= 6, "{short} steps below h_max/2 (last h = {h:.3e})");
+    // Phase: the closed form θ₀ cos ωt within the period error of the rule.
+    let phase_tol = 2.0 * std::f64::consts::PI * 100.0 * (w * h_max).powi(2) / 12.0;
+    let exact = th0 * (w * t).cos();
+    assert!(
+        (th - exact).abs() <= th0 * phase_tol,
+        "θ(t_end) = {th:.6e}, closed form {exact:.6e}"
+    );
+}
