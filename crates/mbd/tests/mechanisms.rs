@@ -704,8 +704,8 @@ fn spinning_top_converges_faster_with_the_tangent_operator() {
 /// (issue 20: 1e-154 s on the seed-000 rig).
 #[test]
 fn rho_inf_one_conserves_oscillator_energy() {
-    let (j, k, th0) = (0.2, 1000.0, 0.1);
-    let w = (k / j as f64).sqrt();
+    let (j, k, th0): (f64, f64, f64) = (0.2, 1000.0, 0.1);
+    let w = (k / j).sqrt();
     let period = 2.0 * std::f64::consts::PI / w;
     let mut sys = System::new(V3::zeros());
     let b = sys
