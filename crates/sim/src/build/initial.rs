@@ -242,8 +242,12 @@ impl Dae for Anchored<'_> {
             }
             let r0 = clonk_mbd::marker::body_rotation(&self.q0, o);
             let r1 = clonk_mbd::marker::body_rotation(x.q, o);
+            // log(R₀ᵀ R) through the quaternion (Shepperd): the angle of
+            // `Rotation3::scaled_axis` is acos((tr − 1)/2), NaN when rounding
+            // puts the trace of a near-identity product above 3 (it did, in
+            // a stage started next to its anchor).
             let rel = nalgebra::Rotation3::from_matrix_unchecked(r0.transpose() * r1);
-            let th = rel.scaled_axis();
+            let th = nalgebra::UnitQuaternion::from_rotation_matrix(&rel).scaled_axis();
             for k in 0..3 {
                 r[ov + 3 + k] += self.eps * th[k];
             }
