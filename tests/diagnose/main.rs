@@ -171,6 +171,15 @@ fn diagnose(name: &str, truth: &Truth, seed: u64) -> (serde_json::Value, PathBuf
     assert_eq!(code, 0, "{stdout}\n{stderr}");
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    // Whatever the verdict, the written model re-runs to the reported fit.
+    let (after, resim) = (
+        report["nrmse_after"].as_f64().unwrap(),
+        report["nrmse_after_resimulated"].as_f64().unwrap(),
+    );
+    assert!(
+        (resim / after - 1.0).abs() < 1e-6,
+        "{name}: {resim} vs {after}"
+    );
     (report, out)
 }
 

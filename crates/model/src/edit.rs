@@ -235,6 +235,19 @@ impl ModelText {
             path: format!("force.{name}"),
             reason,
         };
+        // The load case first, so that a refused call leaves the document
+        // as it was.
+        let case_known = self
+            .doc
+            .get("load_case")
+            .and_then(Item::as_array_of_tables)
+            .is_some_and(|a| {
+                a.iter()
+                    .any(|t| t.get("name").and_then(Item::as_str) == Some(case))
+            });
+        if !case_known {
+            return Err(err(format!("no [[load_case]] named `{case}`")));
+        }
         let forces = self
             .doc
             .entry("force")

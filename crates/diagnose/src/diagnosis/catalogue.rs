@@ -150,6 +150,13 @@ pub fn candidates(model: &Model, case: &str, record: &Record) -> Vec<Candidate> 
         if j.kind != JointKind::Revolute || has_friction(model, case, ji) {
             continue;
         }
+        let taken = |n: &str| model.forces.iter().any(|f| f.name == n);
+        if taken(&format!("diagnosed_friction_{}", j.name))
+            || taken(&format!("diagnosed_damping_{}", j.name))
+        {
+            // A model diagnosed before: its added elements are its own now.
+            continue;
+        }
         // Dry friction of constant level at the joint.
         let name = format!("diagnosed_friction_{}", j.name);
         out.push(Candidate {
@@ -340,6 +347,21 @@ pub fn install(model: &mut Model, case: &str, c: &Candidate) {
     }
 }
 
+/// A TOML basic string: `"` and `\` escaped, control characters as `\uXXXX`.
+fn q(s: &str) -> String {
+    let mut out = String::from("\"");
+    for ch in s.chars() {
+        match ch {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if c.is_control() => out.push_str(&format!("\\u{:04X}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
 /// The `[[force]]` table of an element candidate with fitted `values`, as
 /// TOML keys for [`clonk_model::edit::ModelText::add_force`].
 pub fn force_toml(
@@ -351,7 +373,8 @@ pub fn force_toml(
     let Effect::Element(f) = &c.effect else {
         return None;
     };
-    let joint = |j: usize| model.joints[j].name.clone();
+    let joint = |j: usize| q(&model.joints[j].name);
+    let prov = q(provenance);
     let body = match &f.kind {
         ForceKind::Friction {
             joint: j,
@@ -362,30 +385,31 @@ pub fn force_toml(
         } => {
             let level = match (torque, normal_from) {
                 (Some(_), _) => format!(
-                    "torque = {{ value = \"{:.6e} N m\", provenance = \"{provenance}\" }}",
+                    "torque = {{ value = \"{:.6e} N m\", provenance = {prov} }}",
                     values[0]
                 ),
                 (None, Some(g)) => format!(
-                    "coefficient = {{ value = {:.6e}, provenance = \"{provenance}\" }}\nnormal_from = \"{}\"",
-                    values[0], model.gear_pairs[*g].name
+                    "coefficient = {{ value = {:.6e}, provenance = {prov} }}\nnormal_from = {}",
+                    values[0],
+                    q(&model.gear_pairs[*g].name)
                 ),
                 (None, None) => return None,
             };
             format!(
-                "kind = \"friction\"\njoint = \"{}\"\n{level}\nsmoothing = {{ value = \"{smoothing} rad/s\", provenance = \"the model's own friction regularisation, or 0.01 rad/s: assumption of clonk diagnose\" }}",
+                "kind = \"friction\"\njoint = {}\n{level}\nsmoothing = {{ value = \"{smoothing} rad/s\", provenance = \"the model's own friction regularisation, or 0.01 rad/s: assumption of clonk diagnose\" }}",
                 joint(*j)
             )
         }
         ForceKind::RotationalSpringDamper { joint: j, .. } => format!(
-            "kind = \"rotational_spring_damper\"\njoint = \"{}\"\ndamping = {{ value = \"{:.6e} N m s/rad\", provenance = \"{provenance}\" }}",
+            "kind = \"rotational_spring_damper\"\njoint = {}\ndamping = {{ value = \"{:.6e} N m s/rad\", provenance = {prov} }}",
             joint(*j),
             values[0]
         ),
         _ => return None,
     };
     Some(format!(
-        "name = \"{}\"\ndescription = \"{} added by clonk diagnose\"\n{body}\n",
-        f.name,
-        c.label()
+        "name = {}\ndescription = {}\n{body}\n",
+        q(&f.name),
+        q(&format!("{} added by clonk diagnose", c.label()))
     ))
 }

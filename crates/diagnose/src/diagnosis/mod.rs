@@ -4,9 +4,9 @@
 //!
 //! # Stages
 //! 1. **Align** ([`record::align`]): the recording's channels that name a
-//!    model sensor, inside the load case's span; the last `held_out`
-//!    fraction of the time span is held out; each channel's noise level
-//!    from the scatter of its fourth differences.
+//!    model sensor, inside the load case's span; `held_out × 10` of ten
+//!    equal time windows, spread over the span, are held out; each
+//!    channel's noise level from the scatter of its fourth differences.
 //! 2. **Recalibrate**: the model's own stiffness, damping and inertia
 //!    entries that the recording is sensitive to are fitted (bounded
 //!    Levenberg–Marquardt, [`crate::lsq`]). A parameter error is thereby
@@ -58,7 +58,8 @@ pub const SENSITIVITY_FLOOR: f64 = 3.0;
 /// How a diagnosis runs.
 #[derive(Debug, Clone)]
 pub struct Options {
-    /// Held-out fraction of the recording's time span (its end).
+    /// Held-out fraction of the recording's time span (in windows spread
+    /// over it, see [`record::align`]).
     pub held_out: f64,
     /// Largest number of effects combined.
     pub max_effects: usize,
@@ -696,15 +697,14 @@ pub fn diagnose(
                         *p = p.clone().starting_at(*x);
                     }
                 }
-                let f = fit_candidate(
-                    &current,
-                    input.case,
-                    &record,
-                    &c,
-                    &recal,
-                    &sensor_effects,
-                    opts,
-                );
+                // A sensor effect is fitted on the recalibrated model until
+                // an element is accepted (then on the current one).
+                let base = if c.effect.is_physical() || !current_fitted.is_empty() {
+                    &current
+                } else {
+                    &model
+                };
+                let f = fit_candidate(base, input.case, &record, &c, &recal, &sensor_effects, opts);
                 (ci, f)
             })
             .collect();
@@ -830,12 +830,13 @@ pub fn diagnose(
             .iter()
             .find(|c| c.physics == s.physics && c.location == s.location);
         let physical = c.is_some_and(|c| c.effect.is_physical());
-        if physical
-            && s.sensitivity < SENSITIVITY_FLOOR
-            && !verdict
-                .iter()
-                .any(|f| f.location == s.location && f.physics == s.physics)
-        {
+        let listed = verdict.iter().any(|f| {
+            f.location == s.location
+                && (f.physics == s.physics
+                    || (f.physics == "not_identifiable"
+                        && f.note.starts_with(&format!("{}:", s.physics))))
+        });
+        if physical && s.error.is_none() && s.sensitivity < SENSITIVITY_FLOOR && !listed {
             verdict.push(Finding {
                 physics: "not_identifiable".into(),
                 location: s.location.clone(),
@@ -1209,7 +1210,7 @@ fn present(c: &Candidate, f: &CandidateFit) -> bool {
         .zip(f.values[f.n_recal..].iter().zip(&f.sigmas[f.n_recal..]))
         .any(|((a, d), (v, s))| {
             let dep = (v - a).abs();
-            dep > 0.05 * d.abs() && (!s.is_finite() || dep > 2.0 * s)
+            dep > 0.05 * d.abs() && s.is_finite() && dep > 2.0 * s
         })
 }
 
