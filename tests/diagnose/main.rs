@@ -293,6 +293,33 @@ fn a_speed_offset_is_the_sensor_not_the_physics() {
 }
 
 #[test]
+fn an_offset_on_top_of_a_stiffness_error_is_the_sensor_with_a_recalibration() {
+    // Stiffness 8 % high and +0.05 rad/s on the recorded speed: the offset
+    // is named, the stiffness recalibrated, and no physics claimed.
+    let truth = Truth {
+        stiffness: 1.08 * K,
+        speed_offset: 0.05,
+        ..NOMINAL
+    };
+    let (r, _) = diagnose("decoy_offset", &truth, 10);
+    let v = verdict(&r);
+    assert_eq!(
+        v[0],
+        ("sensor_offset".to_string(), "rotor_speed".to_string()),
+        "{v:?}"
+    );
+    assert!(
+        !v.iter().any(|f| f.0 == "coulomb_friction"
+            || f.0 == "viscous_damping"
+            || f.0 == "backlash"
+            || f.0 == "cubic_stiffness"),
+        "{v:?}"
+    );
+    let k = recalibrated(&r, "force.shaft.stiffness");
+    assert!((k / (1.08 * K) - 1.0).abs() < 0.01, "k {k}");
+}
+
+#[test]
 fn shaft_backlash_is_named_and_its_width_fitted() {
     // 0.3° of total free play in the shaft; the rotor swings through it
     // on every half period of the 0.57° decay after the release.
