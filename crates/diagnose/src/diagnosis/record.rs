@@ -83,9 +83,26 @@ pub fn noise_sigma(x: &[f64]) -> f64 {
         .windows(5)
         .map(|w| (w[0] - 4.0 * w[1] + 6.0 * w[2] - 4.0 * w[3] + w[4]).abs())
         .collect();
+    // Differences at the rounding level of the values count as zero.
+    let floor = 64.0 * f64::EPSILON * x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let mid = d.len() / 2;
     let (_, m, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
-    1.4826 * *m / 70f64.sqrt()
+    if *m > floor {
+        return 1.4826 * *m / 70f64.sqrt();
+    }
+    // Quantised samples (an encoder, a coarse ADC) change by whole steps
+    // and most fourth differences vanish: the noise is then the
+    // quantisation error of the smallest step q, uniform with σ = q/√12.
+    let q = x
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .filter(|d| *d > floor)
+        .fold(f64::INFINITY, f64::min);
+    if q.is_finite() {
+        q / 12f64.sqrt()
+    } else {
+        0.0
+    }
 }
 
 fn spread(x: &[f64]) -> f64 {
@@ -145,6 +162,12 @@ pub fn align(model: &Model, case: &str, rec: &Recording, held_out: f64) -> Resul
             )));
         }
         let measured: Vec<f64> = keep.iter().map(|&i| ch.values[i]).collect();
+        if measured.iter().all(|v| *v == measured[0]) {
+            // A constant channel carries no information on the dynamics and
+            // has no noise scale: reported and left out.
+            ignored.push(format!("{} (constant)", ch.name));
+            continue;
+        }
         if let Some(i) = measured.iter().position(|v| !v.is_finite()) {
             return Err(bad(format!(
                 "channel `{}` sample {} (t = {} s) is {}",
@@ -242,6 +265,21 @@ mod tests {
             .collect();
         let s = noise_sigma(&x);
         assert!((s / 0.02 - 1.0).abs() < 0.05, "sigma {s}");
+    }
+
+    #[test]
+    fn noise_level_of_a_quantised_channel_is_its_rounding_error() {
+        // A slow sine rounded to steps of 1e-3: the rounding error is
+        // uniform on ±q/2, σ = q/√12 (Widrow & Kollár, Quantization Noise,
+        // 2008, ch. 4).
+        let q = 1e-3;
+        let x: Vec<f64> = (0..20_000)
+            .map(|i| {
+                ((0.05 * (2.0 * std::f64::consts::PI * i as f64 / 20_000.0).sin()) / q).round() * q
+            })
+            .collect();
+        let s = noise_sigma(&x);
+        assert!((s / (q / 12f64.sqrt()) - 1.0).abs() < 1e-6, "sigma {s}");
     }
 
     #[test]
