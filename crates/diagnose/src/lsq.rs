@@ -148,6 +148,19 @@ pub struct Parameter {
 }
 
 impl Parameter {
+    /// The same parameter and bound, started at `x` (moved just inside an
+    /// interval bound).
+    #[must_use]
+    pub fn starting_at(mut self, x: f64) -> Self {
+        if let Bound::Interval(lower, upper) = self.bound {
+            let w = upper - lower;
+            self.initial = x.clamp(lower + 1e-6 * w, upper - 1e-6 * w);
+        } else {
+            self.initial = x;
+        }
+        self
+    }
+
     /// An unbounded parameter.
     pub fn free(name: &str, initial: f64) -> Self {
         Self {

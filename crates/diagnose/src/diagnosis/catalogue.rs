@@ -347,7 +347,7 @@ pub fn install(model: &mut Model, case: &str, c: &Candidate) {
     }
 }
 
-/// A TOML basic string: `"` and `\` escaped, control characters as `\uXXXX`.
+/// A TOML basic string: `"` and `\` escaped, control characters as `\u` and four hex digits.
 fn q(s: &str) -> String {
     let mut out = String::from("\"");
     for ch in s.chars() {

@@ -311,8 +311,7 @@ fn predict_channels(
         .enumerate()
         .map(|(k, c)| {
             let (mut gain, mut offset, mut delay) = (1.0, 0.0, 0.0);
-            for &(ch, kind, x) in effects.iter().filter(|e| e.0 == k) {
-                let _ = ch;
+            for &(_, kind, x) in effects.iter().filter(|e| e.0 == k) {
                 match kind {
                     SensorEffect::Offset => offset += x,
                     SensorEffect::Gain => gain *= x,
@@ -346,17 +345,7 @@ fn ssr(r: &[f64]) -> f64 {
 /// Held-out NRMSE: residual rms over the channel's spread, mean over the
 /// compared channels.
 fn nrmse(record: &Record, pred: &[Vec<f64>]) -> f64 {
-    let r = &record.held;
-    let n = r.len().max(1) as f64;
-    let per: Vec<f64> = record
-        .channels
-        .iter()
-        .zip(pred)
-        .map(|(c, p)| {
-            let s: f64 = r.iter().map(|&i| (p[i] - c.measured[i]).powi(2)).sum();
-            (s / n).sqrt() / c.spread.max(f64::MIN_POSITIVE)
-        })
-        .collect();
+    let per = per_channel_nrmse(record, pred);
     per.iter().sum::<f64>() / per.len().max(1) as f64
 }
 
@@ -443,28 +432,24 @@ fn recal_parameter(model: &Model, name: &str, nominal: f64) -> Parameter {
     Parameter::interval(name, nominal, lo * nominal, hi * nominal)
 }
 
+/// `model` with load case `case` sampled at the record's rate and run
+/// just past its last sample (two samples, for the delay candidates).
+fn on_record_grid(model: &Model, case: &str, record: &Record) -> Model {
+    let mut m = model.clone();
+    if let Some(lc) = m.load_cases.iter_mut().find(|l| l.name == case) {
+        lc.output_rate = Some(record.fs);
+        lc.duration = lc
+            .duration
+            .min(record.time[record.time.len() - 1] + 2.0 / record.fs);
+    }
+    m
+}
+
 fn recal_range(name: &str) -> (f64, f64) {
     if name.ends_with("damping") {
         (0.2, 5.0)
     } else {
         (0.5, 2.0)
-    }
-}
-
-trait StartingAt {
-    fn starting_at(self, x: f64) -> Self;
-}
-
-impl StartingAt for Parameter {
-    /// The same range, started at `x` (moved just inside it).
-    fn starting_at(mut self, x: f64) -> Self {
-        if let crate::lsq::Bound::Interval(lower, upper) = self.bound {
-            let w = upper - lower;
-            self.initial = x.clamp(lower + 1e-6 * w, upper - 1e-6 * w);
-        } else {
-            self.initial = x;
-        }
-        self
     }
 }
 
@@ -505,13 +490,7 @@ pub fn diagnose(
         record.held_windows.len()
     ));
     // The nominal model, with its output on the recording's sample grid.
-    let mut model = input.model.clone();
-    if let Some(lc) = model.load_cases.iter_mut().find(|l| l.name == input.case) {
-        lc.output_rate = Some(record.fs);
-        lc.duration = lc
-            .duration
-            .min(record.time[record.time.len() - 1] + 2.0 / record.fs);
-    }
+    let mut model = on_record_grid(input.model, input.case, &record);
     progress("simulating the nominal model");
     let nominal_sim = simulate(&model, input.case).map_err(model_err)?;
     runs += 1;
@@ -981,13 +960,7 @@ pub fn held_out_nrmse(
     sensor_effects: &[(usize, SensorEffect, f64)],
 ) -> Result<f64> {
     let record = record::align(model, case, recording, held_out)?;
-    let mut m = model.clone();
-    if let Some(lc) = m.load_cases.iter_mut().find(|l| l.name == case) {
-        lc.output_rate = Some(record.fs);
-        lc.duration = lc
-            .duration
-            .min(record.time[record.time.len() - 1] + 2.0 / record.fs);
-    }
+    let m = on_record_grid(model, case, &record);
     let sim = simulate(&m, case).map_err(|reason| DiagnoseError::Spec {
         item: format!("model `{}`", model.name),
         reason,
